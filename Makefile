@@ -1,0 +1,45 @@
+# PokeRRT stack: every target sets itself up (venv + pinned deps + colcon build) idempotently.
+SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
+PYTHON ?= python3
+VENV := .venv
+VPY := $(VENV)/bin/python
+DEPS_STAMP := $(VENV)/.deps-installed
+BUILD_STAMP := install/.build-stamp
+SOURCES := $(shell find src config -type f -not -path '*/__pycache__/*' 2>/dev/null)
+# Source the venv and the colcon overlay, the way a user's shell would.
+RUN := source $(VENV)/bin/activate && source install/setup.bash &&
+
+TRIALS ?= 20
+SCENARIOS ?= s1,s2,s3,s4,s5,s6
+PLANNERS ?= pokerrt,pokerrt_star
+SCENARIO ?= s3
+
+.PHONY: venv build test scenes clean bench-sim bench-planner demo bench-stack
+
+venv: $(DEPS_STAMP)
+
+$(DEPS_STAMP): requirements.txt constraints.txt
+	@$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 10), "Python >= 3.10 is required"'
+	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
+	$(VPY) -m pip install --disable-pip-version-check -q -r requirements.txt -c constraints.txt
+	touch $@
+
+build: $(BUILD_STAMP)
+
+$(BUILD_STAMP): $(DEPS_STAMP) $(SOURCES) colcon.meta
+	source $(VENV)/bin/activate && colcon --log-base log build --base-paths src \
+		--build-base build --install-base install --event-handlers console_cohesion- summary-
+	touch $@
+
+test: build
+	$(RUN) ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST python -m pytest
+
+scenes: build
+	$(RUN) python -m poke_sim_bridge.scene_pictures --out docs/scenarios
+
+bench-sim: build
+	$(RUN) python -m poke_sim_bridge.benchmark
+
+clean:
+	rm -rf build install log

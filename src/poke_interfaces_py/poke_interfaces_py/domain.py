@@ -1,0 +1,159 @@
+"""Pure-Python domain types of the poke stack: planar poses, poke actions, plans, status words.
+
+These types carry no ROS dependency so that the planning and simulation libraries can use
+them directly; `poke_interfaces_py.conversions` maps them to and from standard messages.
+"""
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+Vec2 = tuple[float, float]
+
+
+def wrap_angle(angle: float) -> float:
+    """Return `angle` wrapped into [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def quaternion_yaw(x: float, y: float, z: float, w: float) -> float:
+    """Yaw (rotation about z, ZYX convention) of the quaternion (x, y, z, w), in [-pi, pi).
+
+    Uses atan2(2(wz + xy), w² + x² - y² - z²), which equals the textbook
+    atan2(2(wz + xy), 1 - 2(y² + z²)) for unit quaternions but does not depend on the
+    quaternion's scale, and which stays accurate near yaw = ±pi (unlike 2·acos(w)).
+    """
+    yaw = math.atan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z)
+    return yaw if yaw < math.pi else -math.pi
+
+
+@dataclass(frozen=True)
+class PlanarPose:
+    """An object configuration (x, y, yaw) in frame `world`: metres and radians."""
+
+    x: float
+    y: float
+    yaw: float
+
+    def position(self) -> Vec2:
+        return (self.x, self.y)
+
+    def distance_to(self, other: PlanarPose) -> float:
+        """Euclidean distance between the two positions, in metres."""
+        return math.hypot(self.x - other.x, self.y - other.y)
+
+    def yaw_error_to(self, other: PlanarPose) -> float:
+        """Absolute yaw difference in [0, pi]."""
+        return abs(wrap_angle(self.yaw - other.yaw))
+
+
+@dataclass(frozen=True)
+class PokeAction:
+    """One poke: where the end effector strikes the object and how fast.
+
+    `contact_point` lies on the object's contour, `normal` is the contour's outward unit
+    normal there, `striking_point` = contact_point + d_extend * normal is where the strike
+    starts, and the end effector moves along `direction` = -normal at `speed` (m/s).
+    `height` is the strike height in world z (metres).
+    """
+
+    contact_point: Vec2
+    normal: Vec2
+    striking_point: Vec2
+    speed: float
+    height: float = 0.0
+
+    @property
+    def direction(self) -> Vec2:
+        """Unit strike direction, pointing into the object."""
+        return (-self.normal[0], -self.normal[1])
+
+    @property
+    def direction_yaw(self) -> float:
+        """Yaw of the strike direction in world frame."""
+        return math.atan2(-self.normal[1], -self.normal[0])
+
+
+@dataclass(frozen=True)
+class PokePlan:
+    """A poke plan: `poses` = [start, pose after poke 1, ..., pose after poke N]."""
+
+    actions: tuple[PokeAction, ...]
+    poses: tuple[PlanarPose, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.poses) != len(self.actions) + 1:
+            raise ValueError(
+                f'a plan with {len(self.actions)} pokes needs {len(self.actions) + 1} poses, '
+                f'got {len(self.poses)}')
+
+    @property
+    def start(self) -> PlanarPose:
+        return self.poses[0]
+
+    @property
+    def num_pokes(self) -> int:
+        return len(self.actions)
+
+
+class PlanResult(str, enum.Enum):
+    """Outcome of one plan-poke request (`result` on /poke_planner/status)."""
+
+    SUCCESS = 'SUCCESS'
+    INVALID_REQUEST = 'INVALID_REQUEST'
+    INVALID_START = 'INVALID_START'
+    INVALID_GOAL = 'INVALID_GOAL'
+    TIMEOUT = 'TIMEOUT'
+    NO_PLAN = 'NO_PLAN'
+
+
+class ExecutorState(str, enum.Enum):
+    """State of the executor's current goal (`message` on /poke_executor/status)."""
+
+    IDLE = 'IDLE'
+    PLANNING = 'PLANNING'
+    EXECUTING = 'EXECUTING'
+    REPLANNING = 'REPLANNING'
+    SUCCEEDED = 'SUCCEEDED'
+    FAILED = 'FAILED'
+    CANCELED = 'CANCELED'
+
+    @property
+    def is_terminal(self) -> bool:
+        return self in (ExecutorState.SUCCEEDED, ExecutorState.FAILED, ExecutorState.CANCELED)
+
+
+class StrikeState(str, enum.Enum):
+    """Progress of one strike on the executor <-> arm seam (see `strike_interface`)."""
+
+    ACCEPTED = 'ACCEPTED'
+    MOVING = 'MOVING'
+    STRIKING = 'STRIKING'
+    RETRACTING = 'RETRACTING'
+    DONE = 'DONE'
+    REFUSED = 'REFUSED'
+    FAILED = 'FAILED'
+
+    @property
+    def is_terminal(self) -> bool:
+        return self in (StrikeState.DONE, StrikeState.REFUSED, StrikeState.FAILED)
+
+
+class Level(enum.IntEnum):
+    """Severity, numerically equal to diagnostic_msgs/DiagnosticStatus levels."""
+
+    OK = 0
+    WARN = 1
+    ERROR = 2
+    STALE = 3
+
+
+@dataclass(frozen=True)
+class Status:
+    """A status report: `message` is a word from a fixed vocabulary, `values` key/values."""
+
+    name: str
+    message: str
+    level: Level = Level.OK
+    values: dict[str, str] = field(default_factory=dict)

@@ -1,0 +1,141 @@
+"""Franka Panda kinematics on a PyBullet client: FK, damped-least-squares IK, Jacobians.
+
+PyBullet's built-in IK stalls at 1-2 mm with null-space terms and costs about 1 ms per call;
+a DLS loop over PyBullet's own FK and Jacobian reaches 0.2 mm in about five iterations and
+lets us clamp to joint limits and stay deterministic (the seed is always explicit).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+import pybullet_data
+
+ARM_JOINTS = tuple(range(7))
+FINGER_JOINTS = (9, 10)
+EE_LINK = 11  # panda_grasptarget, between the fingertips
+NUM_MOVABLE = 9  # calculateJacobian wants all movable joints: 7 arm + 2 fingers
+# A tucked configuration with the hand high above the base, clear of the table.
+STOW_CONFIGURATION = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+# A comfortable elbow-up posture used to seed IK; joint 1 is turned towards the target.
+IK_SEED = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.785])
+
+
+def hand_down_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    """Orientation of the hand pointing down with its yaw along the strike direction."""
+    return pb.getQuaternionFromEuler([math.pi, 0.0, yaw])
+
+
+@dataclass(frozen=True)
+class IkSettings:
+    """Damped-least-squares IK settings: accuracy thresholds and iteration cap."""
+
+    position_tolerance: float = 5e-4
+    orientation_tolerance: float = 5e-3
+    max_iterations: int = 40
+    damping: float = 0.05
+
+
+class PandaArm:
+    """One Panda arm in a PyBullet world, with the kinematic queries a poke needs."""
+
+    def __init__(self, client: int, base: tuple[float, float, float],
+                 ik: IkSettings = IkSettings()) -> None:
+        self.client = client
+        self.base = base
+        self.ik_settings = ik
+        position = [base[0], base[1], 0.0]
+        orientation = pb.getQuaternionFromEuler([0.0, 0.0, base[2]])
+        self.body = pb.loadURDF(
+            f'{pybullet_data.getDataPath()}/franka_panda/panda.urdf', position, orientation,
+            useFixedBase=True, physicsClientId=client)
+        info = [pb.getJointInfo(self.body, j, physicsClientId=client) for j in ARM_JOINTS]
+        self.lower_limits = np.array([i[8] for i in info])
+        self.upper_limits = np.array([i[9] for i in info])
+        self.torque_limits = np.array([i[10] for i in info])
+        self.velocity_limits = np.array([i[11] for i in info])
+        self.stow()
+
+    # --- configuration -------------------------------------------------------------------
+    def set_configuration(self, q: np.ndarray) -> None:
+        """Teleport the arm to `q` at rest, fingers closed, motors holding still."""
+        for joint, angle in zip(ARM_JOINTS, q):
+            pb.resetJointState(self.body, joint, float(angle), 0.0, physicsClientId=self.client)
+        for joint in FINGER_JOINTS:
+            pb.resetJointState(self.body, joint, 0.0, 0.0, physicsClientId=self.client)
+        self.command_velocities(np.zeros(len(ARM_JOINTS)))
+
+    def stow(self) -> None:
+        """Teleport the arm to its stowed configuration, out of the way of the object."""
+        self.set_configuration(STOW_CONFIGURATION)
+
+    def configuration(self) -> np.ndarray:
+        states = pb.getJointStates(self.body, ARM_JOINTS, physicsClientId=self.client)
+        return np.array([s[0] for s in states])
+
+    def command_velocities(self, qd: np.ndarray) -> None:
+        """Joint-velocity control with the URDF torque limits as motor forces."""
+        pb.setJointMotorControlArray(
+            self.body, ARM_JOINTS, pb.VELOCITY_CONTROL, targetVelocities=[float(v) for v in qd],
+            forces=[float(f) for f in self.torque_limits], physicsClientId=self.client)
+
+    # --- kinematics ----------------------------------------------------------------------
+    def ee_pose(self) -> tuple[np.ndarray, tuple[float, float, float, float]]:
+        """End-effector (grasp target) position and orientation at the current state."""
+        state = pb.getLinkState(self.body, EE_LINK, computeForwardKinematics=True,
+                                physicsClientId=self.client)
+        return np.array(state[4]), state[5]
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """6 x 7 geometric Jacobian (linear; angular) of the end effector at `q`."""
+        joints = [float(v) for v in q] + [0.0, 0.0]
+        zeros = [0.0] * NUM_MOVABLE
+        linear, angular = pb.calculateJacobian(self.body, EE_LINK, [0.0, 0.0, 0.0], joints,
+                                               zeros, zeros, physicsClientId=self.client)
+        return np.vstack([np.asarray(linear)[:, :7], np.asarray(angular)[:, :7]])
+
+    def joint_velocities_for(self, q: np.ndarray, ee_velocity: np.ndarray) -> np.ndarray:
+        """Joint velocities J^+ [v; 0] that move the end effector at `ee_velocity` without turning."""
+        twist = np.concatenate([ee_velocity, np.zeros(3)])
+        return np.linalg.pinv(self.jacobian(q)) @ twist
+
+    def velocity_limit_ratio(self, qd: np.ndarray) -> float:
+        """max_i |qd_i| / limit_i: above 1 means the motion exceeds a joint velocity limit."""
+        return float(np.max(np.abs(qd) / self.velocity_limits))
+
+    def solve_ik(self, position: np.ndarray, yaw: float,
+                 seed: np.ndarray | None = None) -> np.ndarray | None:
+        """Joint angles putting the hand, pointing down with `yaw`, at `position`; None if unreachable.
+
+        Leaves the arm at the solution (or wherever the search ended).
+        """
+        target_orientation = hand_down_quaternion(yaw)
+        if seed is None:
+            seed = IK_SEED.copy()
+            seed[0] = math.atan2(position[1] - self.base[1], position[0] - self.base[0]) - self.base[2]
+        q = np.clip(seed, self.lower_limits, self.upper_limits)
+        s = self.ik_settings
+        for _ in range(s.max_iterations):
+            self.set_configuration(q)
+            current, orientation = self.ee_pose()
+            error = np.concatenate([position - current,
+                                    _rotation_error(target_orientation, orientation)])
+            if (np.linalg.norm(error[:3]) < s.position_tolerance
+                    and np.linalg.norm(error[3:]) < s.orientation_tolerance):
+                return q
+            jac = self.jacobian(q)
+            step = jac.T @ np.linalg.solve(jac @ jac.T + s.damping ** 2 * np.eye(6), error)
+            q = np.clip(q + step, self.lower_limits, self.upper_limits)
+        return None
+
+
+def _rotation_error(target: tuple, current: tuple) -> np.ndarray:
+    """Rotation vector taking `current` to `target` (world frame)."""
+    _, inverse = pb.invertTransform([0.0, 0.0, 0.0], current)
+    _, delta = pb.multiplyTransforms([0.0, 0.0, 0.0], target, [0.0, 0.0, 0.0], inverse)
+    axis, angle = pb.getAxisAngleFromQuaternion(delta)
+    if angle > math.pi:
+        angle -= 2.0 * math.pi
+    return np.asarray(axis) * angle

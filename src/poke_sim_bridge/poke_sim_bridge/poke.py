@@ -1,0 +1,192 @@
+"""Simulating one poke the paper's way: feasibility filter, strike, free slide to rest.
+
+Feasibility: IK for the striking configuration (hand pointing down at the striking point,
+yaw along the strike direction), the contact configuration reached from it, both free of
+collisions, and the joint velocities J^+ v_EE within the URDF limits at both. Strike: the
+arm starts at rest at the striking configuration and moves along the strike direction under
+joint-velocity control until the end effector is `follow_through` past the contact point;
+then it retracts (teleported to its stowed configuration: in a rollout only the object's
+motion matters) and the object slides until it is at rest.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+
+from poke_interfaces_py.domain import PlanarPose, PokeAction
+from poke_sim_bridge.panda import ARM_JOINTS
+from poke_sim_bridge.world import PokeWorld
+
+
+@dataclass(frozen=True)
+class PokeSettings:
+    """Strike and slide settings. "At rest" follows SPEC §4: < 1 mm/s and < 0.01 rad/s."""
+
+    follow_through: float = 0.01
+    max_strike_time: float = 0.5
+    max_slide_time: float = 4.0
+    rest_linear_speed: float = 1e-3
+    rest_yaw_rate: float = 0.01
+    max_tilt: float = math.radians(20.0)
+
+
+@dataclass(frozen=True)
+class StrikeConfigurations:
+    """Arm configurations at the striking and contact points, and the worst joint-speed ratio."""
+
+    strike: np.ndarray
+    contact: np.ndarray
+    joint_speed_ratio: float
+
+
+@dataclass(frozen=True)
+class PokeOutcome:
+    """What one simulated poke did. `ok` means: feasible, no collision, object still usable."""
+
+    final_pose: PlanarPose | None
+    sim_time: float = 0.0
+    infeasible_reason: str | None = None
+    off_table: bool = False
+    arm_collision: bool = False
+    object_collision: bool = False
+    tipped: bool = False
+    joint_speed_ratio: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.infeasible_reason is None and not (
+            self.off_table or self.arm_collision or self.object_collision or self.tipped)
+
+    @property
+    def reason(self) -> str:
+        """One sentence on why the poke is not usable ('' when it is)."""
+        if self.infeasible_reason is not None:
+            return self.infeasible_reason
+        failures = [(self.off_table, 'the object left the table'),
+                    (self.arm_collision, 'the arm touched an obstacle or the table'),
+                    (self.object_collision, 'the object touched an obstacle'),
+                    (self.tipped, 'the object tipped over')]
+        return '; '.join(text for flag, text in failures if flag)
+
+
+StepHook = Callable[[float], None]
+
+
+class PokeSimulator:
+    """Runs pokes in one `PokeWorld`; each call starts from the given resting pose."""
+
+    def __init__(self, world: PokeWorld, settings: PokeSettings = PokeSettings()) -> None:
+        self.world = world
+        self.settings = settings
+        self._arm_obstacles = [world.table, *world.obstacles]
+        self._object_obstacles = [*world.obstacles, *(a.body for a in world.arms[1:])]
+
+    def strike_configurations(self, action: PokeAction) -> StrikeConfigurations | str:
+        """The arm configurations for `action`, or the reason the poke is infeasible."""
+        arm = self.world.arm
+        yaw = action.direction_yaw
+        striking = np.array([*action.striking_point, action.height])
+        contact = np.array([*action.contact_point, action.height])
+        q_strike = arm.solve_ik(striking, yaw)
+        if q_strike is None:
+            return 'striking point is out of reach (IK failed)'
+        if self._arm_in_collision(q_strike):
+            return 'arm collides at the striking configuration'
+        q_contact = arm.solve_ik(contact, yaw, seed=q_strike)
+        if q_contact is None:
+            return 'contact point is out of reach (IK failed)'
+        if self._arm_in_collision(q_contact, ignore_object=True):
+            return 'arm collides at the contact configuration'
+        velocity = action.speed * np.array([*action.direction, 0.0])
+        worst = 0.0
+        for where, q in (('striking', q_strike), ('contact', q_contact)):
+            qd = arm.joint_velocities_for(q, velocity)
+            ratios = np.abs(qd) / arm.velocity_limits
+            joint = int(np.argmax(ratios))
+            worst = max(worst, float(ratios[joint]))
+            if ratios[joint] > 1.0:
+                return (f'joint velocity limits exceeded: joint {joint + 1} needs '
+                        f'{abs(qd[joint]):.2f} rad/s at the {where} point '
+                        f'(limit {arm.velocity_limits[joint]:.3f} rad/s) for {action.speed:.2f} m/s')
+        return StrikeConfigurations(q_strike, q_contact, worst)
+
+    def simulate(self, start: PlanarPose, action: PokeAction,
+                 on_step: StepHook | None = None) -> PokeOutcome:
+        """Poke the object resting at `start` with `action` and let it slide to rest."""
+        world = self.world
+        world.place_object(start)
+        configs = self.strike_configurations(action)
+        if isinstance(configs, str):
+            world.arm.stow()
+            return PokeOutcome(final_pose=None, infeasible_reason=configs)
+        world.arm.set_configuration(configs.strike)
+        flags = {'arm_collision': False, 'object_collision': False}
+        sim_time = self._strike(action, flags, on_step)
+        world.arm.stow()
+        off_table = tipped = False
+        if not any(flags.values()):
+            sim_time, off_table, tipped = self._slide(sim_time, flags, on_step)
+        return PokeOutcome(final_pose=world.object_pose(), sim_time=sim_time,
+                           off_table=off_table, tipped=tipped,
+                           joint_speed_ratio=configs.joint_speed_ratio, **flags)
+
+    # --- phases ----------------------------------------------------------------------------
+    def _strike(self, action: PokeAction, flags: dict[str, bool],
+                on_step: StepHook | None) -> float:
+        world, arm = self.world, self.world.arm
+        direction = np.array([*action.direction, 0.0])
+        contact = np.array([*action.contact_point, action.height])
+        velocity = action.speed * direction
+        sim_time = 0.0
+        while sim_time < self.settings.max_strike_time:
+            position, _ = arm.ee_pose()
+            if float(np.dot(position - contact, direction)) > self.settings.follow_through:
+                break
+            qd = arm.joint_velocities_for(arm.configuration(), velocity)
+            arm.command_velocities(np.clip(qd, -arm.velocity_limits, arm.velocity_limits))
+            world.step()
+            sim_time += world.time_step
+            if on_step is not None:
+                on_step(sim_time)
+            if world.touching(arm.body, self._arm_obstacles):
+                flags['arm_collision'] = True
+            if world.touching(world.object, self._object_obstacles):
+                flags['object_collision'] = True
+            if any(flags.values()):
+                break
+        arm.command_velocities(np.zeros(len(ARM_JOINTS)))
+        return sim_time
+
+    def _slide(self, sim_time: float, flags: dict[str, bool],
+               on_step: StepHook | None) -> tuple[float, bool, bool]:
+        world, s = self.world, self.settings
+        table = world.scenario.table
+        end = sim_time + s.max_slide_time
+        while sim_time < end:
+            world.step()
+            sim_time += world.time_step
+            if on_step is not None:
+                on_step(sim_time)
+            pose = world.object_pose()
+            if not table.contains(pose.x, pose.y):
+                return sim_time, True, False
+            if world.object_tilt() > s.max_tilt:
+                return sim_time, False, True
+            if world.touching(world.object, self._object_obstacles):
+                flags['object_collision'] = True
+                break
+            linear, yaw_rate = world.object_speed()
+            if linear < s.rest_linear_speed and yaw_rate < s.rest_yaw_rate:
+                break
+        return sim_time, False, False
+
+    def _arm_in_collision(self, q: np.ndarray, ignore_object: bool = False) -> bool:
+        world = self.world
+        world.arm.set_configuration(q)
+        pb.performCollisionDetection(physicsClientId=world.client)
+        others = list(self._arm_obstacles) + ([] if ignore_object else [world.object])
+        return world.touching(world.arm.body, others)
