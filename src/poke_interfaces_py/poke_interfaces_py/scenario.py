@@ -149,7 +149,8 @@ class Divider:
         parts = []
         for y0, y1 in ((table.y_min, lo), (hi, table.y_max)):
             if y1 - y0 > 1e-6:
-                parts.append(Box((self.x, (y0 + y1) / 2.0), (self.thickness, y1 - y0, self.height)))
+                parts.append(Box((self.x, (y0 + y1) / 2.0),
+                                 (self.thickness, y1 - y0, self.height)))
         parts.append(Box((self.x, self.tunnel_center_y),
                          (self.thickness, self.tunnel_width, self.height - self.tunnel_height),
                          base_z=self.tunnel_height))

@@ -13,6 +13,8 @@ import numpy as np
 import pybullet as pb
 import pybullet_data
 
+from poke_interfaces_py.domain import wrap_angle
+
 ARM_JOINTS = tuple(range(7))
 FINGER_JOINTS = (9, 10)
 EE_LINK = 11  # panda_grasptarget, between the fingertips
@@ -56,6 +58,8 @@ class PandaArm:
         self.upper_limits = np.array([i[9] for i in info])
         self.torque_limits = np.array([i[10] for i in info])
         self.velocity_limits = np.array([i[11] for i in info])
+        c, s = math.cos(base[2]), math.sin(base[2])
+        self._base_rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         self.stow()
 
     # --- configuration -------------------------------------------------------------------
@@ -89,12 +93,17 @@ class PandaArm:
         return np.array(state[4]), state[5]
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
-        """6 x 7 geometric Jacobian (linear; angular) of the end effector at `q`."""
+        """6 x 7 world-frame Jacobian (linear; angular) of the end effector at `q`.
+
+        PyBullet expresses calculateJacobian in the base frame; we rotate it by the base yaw.
+        """
         joints = [float(v) for v in q] + [0.0, 0.0]
         zeros = [0.0] * NUM_MOVABLE
         linear, angular = pb.calculateJacobian(self.body, EE_LINK, [0.0, 0.0, 0.0], joints,
                                                zeros, zeros, physicsClientId=self.client)
-        return np.vstack([np.asarray(linear)[:, :7], np.asarray(angular)[:, :7]])
+        rotation = self._base_rotation
+        return np.vstack([rotation @ np.asarray(linear)[:, :7],
+                          rotation @ np.asarray(angular)[:, :7]])
 
     def joint_velocities_for(self, q: np.ndarray, ee_velocity: np.ndarray) -> np.ndarray:
         """Joint velocities J^+ [v; 0] that move the end effector at `ee_velocity` without turning."""
@@ -114,7 +123,8 @@ class PandaArm:
         target_orientation = hand_down_quaternion(yaw)
         if seed is None:
             seed = IK_SEED.copy()
-            seed[0] = math.atan2(position[1] - self.base[1], position[0] - self.base[0]) - self.base[2]
+            seed[0] = wrap_angle(math.atan2(position[1] - self.base[1],
+                                            position[0] - self.base[0]) - self.base[2])
         q = np.clip(seed, self.lower_limits, self.upper_limits)
         s = self.ik_settings
         for _ in range(s.max_iterations):

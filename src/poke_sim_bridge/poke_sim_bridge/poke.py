@@ -84,35 +84,71 @@ class PokeSimulator:
         self.settings = settings
         self._arm_obstacles = [world.table, *world.obstacles]
         self._object_obstacles = [*world.obstacles, *(a.body for a in world.arms[1:])]
+        self._cached_key: tuple | None = None
+        self._cached_configs: tuple[np.ndarray, np.ndarray] | str = ''
 
     def strike_configurations(self, action: PokeAction) -> StrikeConfigurations | str:
-        """The arm configurations for `action`, or the reason the poke is infeasible."""
+        """The arm configurations for `action` at the object's current pose, or why it is infeasible.
+
+        IK and collision checks do not depend on the speed, so they are cached per contact
+        (the planner tries several speeds at each contour point); the joint-speed check is not.
+        """
+        key = (self.world.object_pose(), action.contact_point, action.normal,
+               action.striking_point, action.height)
+        if key != self._cached_key:
+            self._cached_key, self._cached_configs = key, self._arm_configurations(action)
+        configs = self._cached_configs
+        if isinstance(configs, str):
+            return configs
+        ratio, joint, where = self._joint_speed_ratio(configs, action.direction, action.speed)
+        if ratio > 1.0:
+            limit = self.world.arm.velocity_limits[joint]
+            return (f'joint velocity limits exceeded: joint {joint + 1} needs '
+                    f'{ratio * limit:.2f} rad/s at the {where} point '
+                    f'(limit {limit:.3f} rad/s) for {action.speed:.2f} m/s')
+        return StrikeConfigurations(configs[0], configs[1], ratio)
+
+    def max_speed(self, start: PlanarPose, action: PokeAction) -> float | str:
+        """The fastest end-effector speed (m/s) within the joint velocity limits for this poke
+        from `start`, or why it is infeasible at any speed. Joint speeds scale linearly with
+        the end-effector speed, so one evaluation at 1 m/s gives the limit."""
+        self.world.place_object(start)
+        unit = PokeAction(action.contact_point, action.normal, action.striking_point, 1.0,
+                          action.height)
+        configs = self.strike_configurations(unit)
+        if isinstance(configs, str) and not configs.startswith('joint velocity'):
+            return configs
+        ratio, _, _ = self._joint_speed_ratio(self._cached_configs, unit.direction, 1.0)
+        return 1.0 / ratio
+
+    def _joint_speed_ratio(self, configs: tuple[np.ndarray, np.ndarray], direction: tuple,
+                           speed: float) -> tuple[float, int, str]:
+        """Worst |qd_i| / limit_i over the striking and contact configurations, its joint and where."""
+        arm = self.world.arm
+        velocity = speed * np.array([*direction, 0.0])
+        worst = (0.0, 0, 'striking')
+        for where, q in zip(('striking', 'contact'), configs):
+            ratios = np.abs(arm.joint_velocities_for(q, velocity)) / arm.velocity_limits
+            joint = int(np.argmax(ratios))
+            worst = max(worst, (float(ratios[joint]), joint, where))
+        return worst
+
+    def _arm_configurations(self, action: PokeAction) -> tuple[np.ndarray, np.ndarray] | str:
+        """IK for the striking and contact points, both collision-free, or the reason not."""
         arm = self.world.arm
         yaw = action.direction_yaw
-        striking = np.array([*action.striking_point, action.height])
-        contact = np.array([*action.contact_point, action.height])
-        q_strike = arm.solve_ik(striking, yaw)
+        q_strike = arm.solve_ik(np.array([*action.striking_point, action.height]), yaw)
         if q_strike is None:
             return 'striking point is out of reach (IK failed)'
         if self._arm_in_collision(q_strike):
             return 'arm collides at the striking configuration'
-        q_contact = arm.solve_ik(contact, yaw, seed=q_strike)
+        q_contact = arm.solve_ik(np.array([*action.contact_point, action.height]), yaw,
+                                 seed=q_strike)
         if q_contact is None:
             return 'contact point is out of reach (IK failed)'
         if self._arm_in_collision(q_contact, ignore_object=True):
             return 'arm collides at the contact configuration'
-        velocity = action.speed * np.array([*action.direction, 0.0])
-        worst = 0.0
-        for where, q in (('striking', q_strike), ('contact', q_contact)):
-            qd = arm.joint_velocities_for(q, velocity)
-            ratios = np.abs(qd) / arm.velocity_limits
-            joint = int(np.argmax(ratios))
-            worst = max(worst, float(ratios[joint]))
-            if ratios[joint] > 1.0:
-                return (f'joint velocity limits exceeded: joint {joint + 1} needs '
-                        f'{abs(qd[joint]):.2f} rad/s at the {where} point '
-                        f'(limit {arm.velocity_limits[joint]:.3f} rad/s) for {action.speed:.2f} m/s')
-        return StrikeConfigurations(q_strike, q_contact, worst)
+        return q_strike, q_contact
 
     def simulate(self, start: PlanarPose, action: PokeAction,
                  on_step: StepHook | None = None) -> PokeOutcome:

@@ -1,0 +1,97 @@
+"""The interface every planner implements, and the problem checks they all share.
+
+A planner is built for one scenario (it owns that scenario's propagator, which is costly to
+create) and answers `solve(problem)` with a `PlanningResult`. New planners (push,
+pick-and-place, a faster poke model) are new subclasses, selected by name in `make_planner`.
+"""
+from __future__ import annotations
+
+import abc
+import math
+
+import numpy as np
+
+from poke_interfaces_py.domain import PlanarPose, PlanResult
+from poke_interfaces_py.scenario import Scenario
+from poke_planner.problem import PlanningProblem, PlanningResult, PlanningStats, Termination
+from poke_planner.propagator import Propagator, SimPropagator
+from poke_planner.settings import PlannerSettings
+from poke_planner.validity import PoseValidity
+
+
+class Planner(abc.ABC):
+    """Base class: validates the problem, runs `_solve`, fills in the planning time."""
+
+    name = ''
+
+    def __init__(self, scenario: Scenario, settings: PlannerSettings = PlannerSettings(),
+                 propagator: Propagator | None = None) -> None:
+        self.scenario = scenario
+        self.settings = settings
+        self._own_propagator = propagator is None
+        self.propagator = SimPropagator(scenario) if propagator is None else propagator
+        self.validity = PoseValidity(scenario, settings.obstacle_clearance)
+
+    def close(self) -> None:
+        if self._own_propagator:
+            self.propagator.close()
+
+    def solve(self, problem: PlanningProblem, termination: Termination | None = None,
+              seed: int | None = None) -> PlanningResult:
+        """Plan for `problem`; every random choice comes from a generator seeded with `seed`."""
+        termination = termination or Termination(self.settings.time_budget_s, self.settings.max_nodes)
+        rejection = self.check_problem(problem)
+        if rejection is not None:
+            status, reason = rejection
+            return PlanningResult(status, reason, stats=PlanningStats(termination.elapsed()))
+        rng = np.random.default_rng(self.settings.seed if seed is None else seed)
+        result = self._solve(problem, termination, rng)
+        result.stats.planning_time_s = termination.elapsed()
+        return result
+
+    @abc.abstractmethod
+    def _solve(self, problem: PlanningProblem, termination: Termination,
+               rng: np.random.Generator) -> PlanningResult:
+        """Plan for a validated problem."""
+
+    def check_problem(self, problem: PlanningProblem) -> tuple[PlanResult, str] | None:
+        """(INVALID_START or INVALID_GOAL, reason) if the problem cannot be planned, else None."""
+        start, goal = problem.start, problem.goal
+        problem_text = self.validity.problem(start)
+        if problem_text is not None:
+            return PlanResult.INVALID_START, f'start is invalid: {problem_text}'
+        base = self.scenario.poking_robot.base
+        size = self.scenario.object.size
+        half_diagonal = math.hypot(size[0], size[1]) / 2.0
+        reach = self.settings.arm_reach + half_diagonal
+        if math.hypot(start.x - base[0], start.y - base[1]) > reach:
+            return (PlanResult.INVALID_START,
+                    f'start is out of robot 1\'s reach: no contour point is within '
+                    f'{self.settings.arm_reach:.2f} m of its base')
+        gx, gy = goal.position
+        if not all(math.isfinite(v) for v in (gx, gy, goal.tolerance)) or goal.tolerance <= 0.0:
+            return PlanResult.INVALID_GOAL, 'goal position or tolerance is not a finite positive number'
+        if not self.scenario.table.contains(gx, gy):
+            return PlanResult.INVALID_GOAL, f'goal ({gx:.3f}, {gy:.3f}) is off the table'
+        yaws = np.linspace(-math.pi, math.pi, 12, endpoint=False)
+        if not any(self.validity.is_valid(PlanarPose(gx, gy, float(yaw))) for yaw in yaws):
+            return (PlanResult.INVALID_GOAL,
+                    f'the object cannot rest at the goal ({gx:.3f}, {gy:.3f}) in any orientation: '
+                    f'{self.validity.problem(PlanarPose(gx, gy, 0.0))}')
+        gap = math.hypot(gx - base[0], gy - base[1]) - goal.tolerance
+        if gap > reach + self.settings.max_slide:
+            return (PlanResult.INVALID_GOAL,
+                    f'goal region is {gap:.2f} m from robot 1, farther than any poke can slide '
+                    f'the object ({reach + self.settings.max_slide:.2f} m)')
+        return None
+
+
+def make_planner(name: str, scenario: Scenario, settings: PlannerSettings = PlannerSettings(),
+                 propagator: Propagator | None = None) -> Planner:
+    """The planner called `name` ('pokerrt' or 'pokerrt_star') for `scenario`."""
+    from poke_planner.pokerrt import PokeRRT
+    from poke_planner.pokerrt_star import PokeRRTStar
+    planners = {cls.name: cls for cls in (PokeRRT, PokeRRTStar)}
+    if name not in planners:
+        raise ValueError(f'unknown planner {name!r}; choose one of {", ".join(sorted(planners))}')
+    return planners[name](scenario, settings, propagator)

@@ -1,0 +1,81 @@
+"""What a planner is asked and what it answers: problem, termination, result, statistics.
+
+Modelled on OMPL's split: a ProblemDefinition (start + goal region in a scenario), a
+termination condition (time budget and node cap), and a status code from a small fixed
+vocabulary with a sentence a person understands.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from poke_interfaces_py.domain import PlanarPose, PlanResult, PokePlan
+from poke_interfaces_py.scenario import GoalRegion, Scenario
+
+
+@dataclass(frozen=True)
+class PlanningProblem:
+    """Move the object of `scenario` from `start` into `goal`."""
+
+    scenario: Scenario
+    start: PlanarPose
+    goal: GoalRegion
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario, tolerance: float | None = None) -> PlanningProblem:
+        """The scenario's own task, optionally with another goal tolerance."""
+        goal = scenario.goal if tolerance is None else GoalRegion(scenario.goal.position, tolerance)
+        return cls(scenario, scenario.object.start, goal)
+
+
+class Termination:
+    """Stop when the wall-clock budget is spent or the graph holds `max_nodes` nodes."""
+
+    def __init__(self, time_budget_s: float, max_nodes: int) -> None:
+        self.time_budget_s = time_budget_s
+        self.max_nodes = max_nodes
+        self.started = time.monotonic()
+
+    def elapsed(self) -> float:
+        return time.monotonic() - self.started
+
+    def out_of_time(self) -> bool:
+        return self.elapsed() >= self.time_budget_s
+
+    def should_stop(self, num_nodes: int) -> bool:
+        return self.out_of_time() or num_nodes >= self.max_nodes
+
+
+@dataclass
+class PlanningStats:
+    """Counters every planner reports."""
+
+    planning_time_s: float = 0.0
+    num_nodes: int = 0
+    simulated_pokes: int = 0
+    iterations: int = 0
+    initial_pokes: int | None = None  # pokes of the first solution found (anytime planners)
+
+
+@dataclass(frozen=True)
+class GraphSnapshot:
+    """The planning graph for visualisation: node poses and each node's parent (-1 = root)."""
+
+    poses: tuple[PlanarPose, ...] = ()
+    parents: tuple[int, ...] = ()
+    path: tuple[int, ...] = ()
+
+
+@dataclass(frozen=True)
+class PlanningResult:
+    """A planner's answer: status word, reason, plan on success, statistics, graph."""
+
+    status: PlanResult
+    reason: str
+    plan: PokePlan | None = None
+    stats: PlanningStats = field(default_factory=PlanningStats)
+    graph: GraphSnapshot = field(default_factory=GraphSnapshot)
+
+    @property
+    def succeeded(self) -> bool:
+        return self.status is PlanResult.SUCCESS

@@ -1,0 +1,78 @@
+"""The planning graph: a tree of resting poses joined by pokes, with nearest-neighbour queries."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from poke_interfaces_py.domain import PlanarPose, PokeAction, PokePlan
+from poke_planner.problem import GraphSnapshot
+from poke_planner.se2 import distances_to
+
+
+@dataclass
+class Node:
+    """A resting pose reached by `action` from node `parent` (-1 for the root)."""
+
+    pose: PlanarPose
+    parent: int
+    action: PokeAction | None
+    pokes: int  # number of pokes from the root
+
+
+class PokeTree:
+    """Nodes in insertion order; poses kept in numpy arrays for vectorised distance queries."""
+
+    def __init__(self, root: PlanarPose, yaw_weight: float, capacity: int = 1024) -> None:
+        self.yaw_weight = yaw_weight
+        self.nodes: list[Node] = []
+        self._xyz = np.empty((capacity, 3))
+        self.active = np.zeros(capacity, dtype=bool)  # False: pruned from parent selection
+        self.add(root, -1, None)
+
+    def __len__(self) -> int:
+        return len(self.nodes)
+
+    def add(self, pose: PlanarPose, parent: int, action: PokeAction | None) -> int:
+        index = len(self.nodes)
+        if index == len(self._xyz):
+            self._xyz = np.concatenate([self._xyz, np.empty_like(self._xyz)])
+            self.active = np.concatenate([self.active, np.zeros_like(self.active)])
+        pokes = 0 if parent < 0 else self.nodes[parent].pokes + 1
+        self.nodes.append(Node(pose, parent, action, pokes))
+        self._xyz[index] = (pose.x, pose.y, pose.yaw)
+        self.active[index] = True
+        return index
+
+    def distances(self, target: PlanarPose, position_only: bool = False) -> np.ndarray:
+        """Distance from every node to `target` (weighted SE(2), or planar position only)."""
+        xyz = self._xyz[:len(self.nodes)]
+        weight = 0.0 if position_only else self.yaw_weight
+        return distances_to(xyz[:, 0], xyz[:, 1], xyz[:, 2], target, weight)
+
+    def nearest(self, target: PlanarPose, position_only: bool = False) -> int:
+        """Index of the nearest active node."""
+        d = np.where(self.active[:len(self.nodes)], self.distances(target, position_only), np.inf)
+        return int(np.argmin(d))
+
+    def path_to(self, index: int) -> list[int]:
+        """Node indices from the root to `index`."""
+        path = []
+        while index >= 0:
+            path.append(index)
+            index = self.nodes[index].parent
+        return path[::-1]
+
+    def plan_to(self, index: int) -> PokePlan:
+        path = self.path_to(index)
+        return PokePlan(actions=tuple(self.nodes[i].action for i in path[1:]),
+                        poses=tuple(self.nodes[i].pose for i in path))
+
+    def snapshot(self, path: list[int] | None = None) -> GraphSnapshot:
+        return GraphSnapshot(tuple(n.pose for n in self.nodes),
+                             tuple(n.parent for n in self.nodes), tuple(path or ()))
+
+
+def fewest_pokes(tree: PokeTree, goal_nodes: list[int]) -> int:
+    """The goal node reached with the fewest pokes (ties: the earliest found)."""
+    return min(goal_nodes, key=lambda i: (tree.nodes[i].pokes, i))

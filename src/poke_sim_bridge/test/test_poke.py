@@ -1,0 +1,105 @@
+"""Behaviour of the simulated poke: the properties that a broken simulator would violate."""
+import math
+
+from poke_interfaces_py.domain import PlanarPose
+from poke_interfaces_py.scenario import Box, Table
+from poke_sim_bridge.contour import face_poke
+from poke_sim_bridge.poke import PokeSimulator
+from poke_sim_bridge.world import PokeWorld
+
+from conftest import BOX_SIZE, START, make_scenario
+
+D_EXTEND = 0.03
+HEIGHT = BOX_SIZE[2] / 2.0
+MINUS_X_FACE, MINUS_Y_FACE = 2, 3  # striking these faces pushes along +x and +y
+
+
+def poke(face: int, speed: float, offset: float = 0.0, pose: PlanarPose = START):
+    return face_poke(pose, BOX_SIZE, face, speed, D_EXTEND, HEIGHT, offset)
+
+
+def test_centred_poke_moves_object_along_strike_direction(simulator):
+    outcome = simulator.simulate(START, poke(MINUS_X_FACE, 0.5))
+    assert outcome.ok, outcome.reason
+    end = outcome.final_pose
+    assert end.x - START.x > 0.02
+    assert abs(end.y - START.y) < 0.1 * (end.x - START.x)
+    assert abs(end.yaw) < math.radians(3.0)
+
+
+def test_faster_poke_moves_object_farther(simulator):
+    distances = []
+    for speed in (0.3, 0.5, 0.7):
+        outcome = simulator.simulate(START, poke(MINUS_Y_FACE, speed))
+        assert outcome.ok, outcome.reason
+        distances.append(outcome.final_pose.distance_to(START))
+    assert distances[0] < distances[1] < distances[2]
+
+
+def test_off_centre_poke_turns_object(simulator):
+    centred = simulator.simulate(START, poke(MINUS_X_FACE, 0.6)).final_pose
+    off_centre = simulator.simulate(START, poke(MINUS_X_FACE, 0.6, offset=0.04)).final_pose
+    assert abs(off_centre.yaw) > math.radians(5.0)
+    assert abs(off_centre.yaw) > 5 * abs(centred.yaw)
+
+
+def test_same_poke_from_same_state_gives_same_result(simulator):
+    action = poke(MINUS_X_FACE, 0.6, offset=0.03)
+    first = simulator.simulate(START, action)
+    simulator.simulate(PlanarPose(0.45, 0.1, 0.4), poke(MINUS_Y_FACE, 0.5))  # other history
+    second = simulator.simulate(START, action)
+    with PokeWorld(make_scenario()) as fresh_world:
+        fresh = PokeSimulator(fresh_world).simulate(START, action)
+    assert first.final_pose == second.final_pose == fresh.final_pose
+    assert first.sim_time == second.sim_time == fresh.sim_time
+
+
+def test_snapshot_restore_puts_object_back(simulator):
+    world = simulator.world
+    world.place_object(START)
+    snapshot = world.snapshot()
+    simulator.simulate(START, poke(MINUS_X_FACE, 0.5))
+    assert world.object_pose().distance_to(START) > 0.02
+    world.restore(snapshot)
+    assert world.object_pose().distance_to(START) < 1e-9
+
+
+def test_hard_poke_towards_table_edge_reports_object_off_table():
+    edge_table = Table(0.15, 1.35, -0.5, 0.13)
+    near_edge = PlanarPose(0.50, 0.02, 0.0)
+    with PokeWorld(make_scenario(table=edge_table)) as world:
+        outcome = PokeSimulator(world).simulate(near_edge, poke(MINUS_Y_FACE, 0.9, pose=near_edge))
+    assert outcome.off_table
+    assert not outcome.ok
+    assert 'left the table' in outcome.reason
+
+
+def test_strike_through_obstacle_reports_collision():
+    # A thin wall standing right in front of the object's far face: the object hits it.
+    wall = Box(center=(0.58, 0.0), size=(0.02, 0.3, 0.1))
+    with PokeWorld(make_scenario(obstacles=(wall,))) as world:
+        outcome = PokeSimulator(world).simulate(START, poke(MINUS_X_FACE, 0.6))
+    assert outcome.object_collision
+    assert 'obstacle' in outcome.reason
+
+
+def test_arm_sweeping_into_obstacle_reports_arm_collision():
+    # A post beside the strike path, low enough that the hand sweeps through it.
+    post = Box(center=(0.435, 0.06), size=(0.02, 0.02, 0.1))
+    with PokeWorld(make_scenario(obstacles=(post,))) as world:
+        outcome = PokeSimulator(world).simulate(START, poke(MINUS_X_FACE, 0.5))
+    assert not outcome.ok
+    assert outcome.arm_collision or 'collides' in outcome.reason
+
+
+def test_poke_beyond_joint_velocity_limits_is_refused_with_reason(simulator):
+    outcome = simulator.simulate(START, poke(MINUS_X_FACE, 1.0))
+    assert outcome.infeasible_reason is not None
+    assert 'joint velocity limits' in outcome.reason
+    assert outcome.final_pose is None
+
+
+def test_unreachable_striking_point_is_refused(simulator):
+    far = PlanarPose(1.2, 0.0, 0.0)
+    outcome = simulator.simulate(far, poke(MINUS_X_FACE, 0.5, pose=far))
+    assert 'out of reach' in outcome.reason
