@@ -9,6 +9,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', ['../../config/planner.yaml']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -17,5 +18,10 @@ setup(
     description='PokeRRT planners, planner_node and executor_node.',
     license='Apache-2.0',
     tests_require=['pytest'],
-    entry_points={'console_scripts': []},
+    entry_points={'console_scripts': [
+        'planner_node = poke_planner.planner_node:main',
+        'recorder_node = poke_planner.recorder_node:main',
+        'run_report = poke_planner.run_report:main',
+        'demo_runner = poke_planner.demo_runner:main',
+    ]},
 )

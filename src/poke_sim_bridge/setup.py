@@ -9,6 +9,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', ['../../config/sim_bridge.yaml']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -17,5 +18,7 @@ setup(
     description='PyBullet poke simulation and the sim_bridge_node.',
     license='Apache-2.0',
     tests_require=['pytest'],
-    entry_points={'console_scripts': []},
+    entry_points={'console_scripts': [
+        'sim_bridge_node = poke_sim_bridge.sim_bridge_node:main',
+    ]},
 )

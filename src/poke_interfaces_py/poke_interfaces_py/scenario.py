@@ -126,35 +126,45 @@ class GoalRegion:
 
 @dataclass(frozen=True)
 class Divider:
-    """A wall across the table (along y) at `x`, with a tunnel opening at table level.
+    """A straight wall across the table with a tunnel opening at table level.
 
-    The tunnel is `tunnel_width` wide around `tunnel_center_y` and `tunnel_height` high; the
-    wall continues above it (a lintel) so an object can slide through but the hand cannot.
+    The wall runs along axis `along` ('x' or 'y') at coordinate `at` on the other axis and
+    spans the whole table. The tunnel is `tunnel_width` wide around `tunnel_center` (a
+    coordinate along the wall) and `tunnel_height` high; the wall continues above it (a
+    lintel), so an object lower than the tunnel can slide through but the hand cannot.
     """
 
-    x: float
+    along: str
+    at: float
     thickness: float
     height: float
-    tunnel_center_y: float
+    tunnel_center: float
     tunnel_width: float
     tunnel_height: float
+
+    def span(self, table: Table) -> tuple[float, float]:
+        """The wall's extent along its own axis: the table's extent."""
+        return (table.x_min, table.x_max) if self.along == 'x' else (table.y_min, table.y_max)
 
     def boxes(self, table: Table) -> list[Box]:
         """The wall as static boxes: the side segments (on the table) and the lintel.
 
         The lintel is the last box; it is the only one with `base_z` > 0 (= tunnel height).
         """
-        lo = self.tunnel_center_y - self.tunnel_width / 2.0
-        hi = self.tunnel_center_y + self.tunnel_width / 2.0
-        parts = []
-        for y0, y1 in ((table.y_min, lo), (hi, table.y_max)):
-            if y1 - y0 > 1e-6:
-                parts.append(Box((self.x, (y0 + y1) / 2.0),
-                                 (self.thickness, y1 - y0, self.height)))
-        parts.append(Box((self.x, self.tunnel_center_y),
-                         (self.thickness, self.tunnel_width, self.height - self.tunnel_height),
-                         base_z=self.tunnel_height))
-        return parts
+        lo = self.tunnel_center - self.tunnel_width / 2.0
+        hi = self.tunnel_center + self.tunnel_width / 2.0
+        start, end = self.span(table)
+        pieces = [((a + b) / 2.0, b - a, self.height, 0.0)
+                  for a, b in ((start, lo), (hi, end)) if b - a > 1e-6]
+        pieces.append((self.tunnel_center, self.tunnel_width, self.height - self.tunnel_height,
+                       self.tunnel_height))
+        return [self._box(middle, length, height, base_z)
+                for middle, length, height, base_z in pieces]
+
+    def _box(self, middle: float, length: float, height: float, base_z: float) -> Box:
+        if self.along == 'x':
+            return Box((middle, self.at), (length, self.thickness, height), base_z=base_z)
+        return Box((self.at, middle), (self.thickness, length, height), base_z=base_z)
 
 
 @dataclass(frozen=True)

@@ -29,11 +29,16 @@ class ScenarioError(ValueError):
 
 
 def config_dir() -> Path:
-    """The directory bare scenario names resolve in.
+    """The directory bare scenario names resolve in; first match wins.
 
-    `$POKE_CONFIG_DIR` if set; else the installed share directory
-    `<share>/poke_interfaces_py/config` if ament can find it; else the workspace's `config/`
-    next to `src/` (running from a source checkout without a build).
+    1. `$POKE_CONFIG_DIR`, if set;
+    2. the installed share directory `<prefix>/share/poke_interfaces_py/config`, if
+       ament_index finds the package (after sourcing the install's `setup.bash`);
+    3. only if this module is imported from a source checkout, i.e. it lies at
+       `<workspace>/src/poke_interfaces_py/poke_interfaces_py/`: `<workspace>/config`.
+
+    Raises `ScenarioError` if none applies (an installed copy imported without its prefix on
+    `AMENT_PREFIX_PATH`): a path relative to an installed file would point nowhere useful.
     """
     env = os.environ.get(CONFIG_DIR_ENV)
     if env:
@@ -45,7 +50,11 @@ def config_dir() -> Path:
         share = None
     if share is not None and (share / 'config').is_dir():
         return share / 'config'
-    return Path(__file__).resolve().parents[3] / 'config'
+    here = Path(__file__).resolve()
+    if here.parents[2].name == 'src':
+        return here.parents[3] / 'config'
+    raise ScenarioError(f'no scenario config directory: set ${CONFIG_DIR_ENV} or source the '
+                        "install's setup.bash so that ament_index finds poke_interfaces_py")
 
 
 def scenario_names() -> list[str]:
@@ -55,22 +64,25 @@ def scenario_names() -> list[str]:
     return [name for _, name in sorted(found)]
 
 
+def _is_bare_name(text: str) -> bool:
+    """True for a scenario name ('s3'); a path contains a separator or ends in '.yaml'."""
+    return not ('/' in text or os.sep in text or text.endswith('.yaml'))
+
+
 def resolve_scenario_path(name_or_path: str | os.PathLike[str]) -> Path:
     """Path of a scenario: a bare name ('s3') is looked up in `config_dir()`.
 
     Anything containing a path separator or ending in '.yaml' is taken as a path.
     """
     text = os.fspath(name_or_path)
-    if '/' in text or os.sep in text or text.endswith('.yaml'):
-        return Path(text)
-    return config_dir() / f'{text}.yaml'
+    return config_dir() / f'{text}.yaml' if _is_bare_name(text) else Path(text)
 
 
 def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
     """Load and validate a scenario given by name ('s3') or path; raises `ScenarioError`."""
     path = resolve_scenario_path(name_or_path)
     if not path.is_file():
-        if path.parent == config_dir():
+        if _is_bare_name(os.fspath(name_or_path)):
             available = ', '.join(scenario_names()) or 'none'
             raise ScenarioError(f'{path}: no such scenario file (available: {available})')
         raise ScenarioError(f'{path}: no such scenario file')
@@ -236,24 +248,31 @@ class _Reader:
                    yaw=self.number(m.get('yaw', 0.0), _field(field, 'yaw')))
 
     def divider(self, value: Any, table: Table) -> Divider:
-        m = self.mapping(value, 'divider', ('x', 'thickness', 'height', 'tunnel'))
-        t = self.mapping(m['tunnel'], 'divider.tunnel', ('center_y', 'width', 'height'))
+        m = self.mapping(value, 'divider', ('along', 'at', 'thickness', 'height', 'tunnel'))
+        t = self.mapping(m['tunnel'], 'divider.tunnel', ('center', 'width', 'height'))
+        if m['along'] not in ('x', 'y'):
+            self.fail('divider.along', f"expected 'x' or 'y', got {m['along']!r}")
         divider = Divider(
-            x=self.number(m['x'], 'divider.x'),
+            along=m['along'],
+            at=self.number(m['at'], 'divider.at'),
             thickness=self.number(m['thickness'], 'divider.thickness', positive=True),
             height=self.number(m['height'], 'divider.height', positive=True),
-            tunnel_center_y=self.number(t['center_y'], 'divider.tunnel.center_y'),
+            tunnel_center=self.number(t['center'], 'divider.tunnel.center'),
             tunnel_width=self.number(t['width'], 'divider.tunnel.width', positive=True),
             tunnel_height=self.number(t['height'], 'divider.tunnel.height', positive=True))
-        x0, x1 = divider.x - divider.thickness / 2, divider.x + divider.thickness / 2
-        if x0 <= table.x_min or x1 >= table.x_max:
-            self.fail('divider.x', f'the wall spans x {_fmt(x0, x1)}, which is not inside the '
-                                   f'table x range {_fmt(table.x_min, table.x_max)}')
-        y0 = divider.tunnel_center_y - divider.tunnel_width / 2
-        y1 = divider.tunnel_center_y + divider.tunnel_width / 2
-        if y0 < table.y_min or y1 > table.y_max:
-            self.fail('divider.tunnel.width', f'the tunnel spans y {_fmt(y0, y1)}, which does '
-                      f'not fit in the table y range {_fmt(table.y_min, table.y_max)}')
+        across = 'y' if divider.along == 'x' else 'x'
+        across_range = ((table.y_min, table.y_max) if divider.along == 'x'
+                        else (table.x_min, table.x_max))
+        w0, w1 = divider.at - divider.thickness / 2, divider.at + divider.thickness / 2
+        if w0 <= across_range[0] or w1 >= across_range[1]:
+            self.fail('divider.at', f'the wall spans {across} {_fmt(w0, w1)}, which is not inside '
+                                    f'the table {across} range {_fmt(*across_range)}')
+        span = divider.span(table)
+        t0 = divider.tunnel_center - divider.tunnel_width / 2
+        t1 = divider.tunnel_center + divider.tunnel_width / 2
+        if t0 < span[0] or t1 > span[1]:
+            self.fail('divider.tunnel.width', f'the tunnel spans {divider.along} {_fmt(t0, t1)}, '
+                      f'which does not fit in the table {divider.along} range {_fmt(*span)}')
         if divider.tunnel_height >= divider.height:
             self.fail('divider.tunnel.height', f'{divider.tunnel_height:g} must be lower than '
                                                f'divider.height {divider.height:g}')

@@ -9,7 +9,8 @@ from typing import Any, Callable
 import pytest
 import yaml
 
-from poke_interfaces_py.scenario import Scenario
+from poke_interfaces_py import scenario_loader
+from poke_interfaces_py.scenario import Divider, Scenario, Table
 from poke_interfaces_py.scenario_loader import (ScenarioError, config_dir, load_scenario,
                                                 scenario_names)
 
@@ -61,11 +62,18 @@ def test_s4_object_cannot_be_grasped() -> None:
 
 def test_s5_object_fits_through_the_tunnel() -> None:
     s5 = load_scenario('s5')
-    assert s5.divider is not None
-    assert s5.divider.tunnel_height > s5.object.size[2]
-    assert s5.divider.tunnel_width > min(s5.object.size[:2])
-    # Start and goal are on opposite sides of the wall.
-    assert s5.object.start.x < s5.divider.x < s5.goal.position[0]
+    wall = s5.divider
+    assert wall is not None
+    along = 0 if wall.along == 'x' else 1    # index of the wall's own axis
+    start = (s5.object.start.x, s5.object.start.y)
+    goal = s5.goal.position
+    # Start and goal lie on opposite sides of the wall, the whole goal disc beyond it.
+    assert (start[1 - along] - wall.at) * (goal[1 - along] - wall.at) < 0
+    assert abs(goal[1 - along] - wall.at) - s5.goal.tolerance > wall.thickness / 2
+    # The box (at yaw 0, as it starts) fits under the lintel and between the wall pieces.
+    assert s5.object.start.yaw == 0.0
+    assert wall.tunnel_height > s5.object.size[2]
+    assert wall.tunnel_width > s5.object.size[along]
 
 
 def test_s6_goal_is_out_of_robot_1_reach_and_in_robot_2_reach() -> None:
@@ -109,10 +117,41 @@ def test_names_resolve_in_env_dir_and_only_sN_files_are_listed(
     assert load_scenario('s10').source == str(tmp_path / 's10.yaml')
 
 
-def test_workspace_config_is_the_fallback(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_installed_share_config_is_found_with_ament_index(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An install prefix on AMENT_PREFIX_PATH wins over a source checkout."""
+    (tmp_path / 'share/ament_index/resource_index/packages').mkdir(parents=True)
+    (tmp_path / 'share/ament_index/resource_index/packages/poke_interfaces_py').touch()
+    (tmp_path / 'share/poke_interfaces_py/config').mkdir(parents=True)
+    monkeypatch.delenv('POKE_CONFIG_DIR')
+    monkeypatch.setenv('AMENT_PREFIX_PATH', str(tmp_path))
+    assert config_dir() == tmp_path / 'share/poke_interfaces_py/config'
+
+
+def without_env_or_ament(monkeypatch: pytest.MonkeyPatch, module_file: Path) -> None:
+    """No override, no install prefix, and the loader module imported from `module_file`."""
     monkeypatch.delenv('POKE_CONFIG_DIR')
     monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
-    assert config_dir() == WORKSPACE_CONFIG
+    monkeypatch.setattr(scenario_loader, '__file__', str(module_file))
+
+
+def test_source_checkout_falls_back_to_the_workspace_config(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    workspace = tmp_path.resolve() / 'ws'
+    without_env_or_ament(
+        monkeypatch, workspace / 'src/poke_interfaces_py/poke_interfaces_py/scenario_loader.py')
+    assert config_dir() == workspace / 'config'
+
+
+def test_installed_copy_without_ament_has_no_fallback(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    installed = (tmp_path / 'install/poke_interfaces_py/lib/python3.11/site-packages'
+                 '/poke_interfaces_py/scenario_loader.py')
+    without_env_or_ament(monkeypatch, installed)
+    with pytest.raises(ScenarioError, match=r'no scenario config directory: set \$POKE_'):
+        config_dir()
+    with pytest.raises(ScenarioError, match='nowhere/s1.yaml: no such scenario file$'):
+        load_scenario('nowhere/s1.yaml')   # a path needs no config directory
 
 
 def test_unknown_name_lists_the_available_scenarios() -> None:
@@ -163,8 +202,8 @@ def load_mutated(tmp_path: Path, base: str, mutation: Mutation) -> Scenario:
     return load_scenario(str(write(tmp_path, data)))
 
 
-WALL = [0.62, -0.25]          # a point inside s5's divider wall, beside the tunnel
-UNDER_LINTEL = [0.62, 0.0]    # the tunnel's centre: under the lintel
+WALL = [0.8, 0.0]             # a point inside s5's divider wall, beside the tunnel
+UNDER_LINTEL = [0.50, 0.0]    # the tunnel's centre: under the lintel
 
 BAD = [
     # (base scenario, mutation, dotted field, fragment of the problem)
@@ -214,10 +253,14 @@ BAD = [
     ('s5', setitem('goal.position', WALL), 'goal.position', 'inside divider'),
     ('s2', setitem('obstacles.1.center', [0.60, -0.60]), 'obstacles[1].center', 'off the table'),
     ('s5', setitem('divider.tunnel.width', 1.2), 'divider.tunnel.width', 'does not fit'),
-    ('s5', setitem('divider.tunnel.center_y', 0.45), 'divider.tunnel.width', 'does not fit'),
+    ('s5', setitem('divider.tunnel.center', 1.30), 'divider.tunnel.width', 'does not fit'),
     ('s5', setitem('divider.tunnel.height', 0.25), 'divider.tunnel.height',
      'must be lower than divider.height'),
-    ('s5', setitem('divider.x', 1.34), 'divider.x', 'not inside the table'),
+    ('s5', setitem('divider.at', 0.49), 'divider.at', 'not inside the table'),
+    ('s5', setitem('divider.along', 'z'), 'divider.along', "expected 'x' or 'y', got 'z'"),
+    ('s5', delitem('divider.tunnel.center'), 'divider.tunnel.center', 'missing required field'),
+    ('s5', setitem('divider.tunnel.center', 'middle'), 'divider.tunnel.center',
+     'expected a finite number'),
 ]
 
 
@@ -258,6 +301,65 @@ def test_object_under_the_lintel_is_allowed_only_if_lower_than_the_tunnel(
         data['object']['start'] = UNDER_LINTEL + [0.0]
     with pytest.raises(ScenarioError, match='object.start: .* overlaps divider'):
         load_mutated(tmp_path, 's5', tall_object_in_tunnel)
+
+
+def along_y(data: dict[str, Any]) -> None:
+    """s5 turned into a wall along y at x = 0.62 (tunnel at y in [-0.1, 0.1])."""
+    data['divider'].update(along='y', at=0.62)
+    data['divider']['tunnel']['center'] = 0.0
+    data['object']['start'] = [0.42, 0.0, 0.0]
+    data['goal']['position'] = [0.80, 0.0]
+
+
+def test_divider_along_y_is_checked_across_x(tmp_path: Path) -> None:
+    scenario = load_mutated(tmp_path, 's5', along_y)
+    assert scenario.divider is not None and scenario.divider.along == 'y'
+
+    def start_in_wall(data: dict[str, Any]) -> None:
+        along_y(data)
+        data['object']['start'] = [0.62, -0.3, 0.0]
+    with pytest.raises(ScenarioError, match='object.start: .* overlaps divider'):
+        load_mutated(tmp_path, 's5', start_in_wall)
+
+    def wall_off_the_table(data: dict[str, Any]) -> None:
+        along_y(data)
+        data['divider']['at'] = 1.34
+    with pytest.raises(ScenarioError, match=r'divider\.at: the wall spans x \(1\.32, 1\.36\)'):
+        load_mutated(tmp_path, 's5', wall_off_the_table)
+
+
+TABLE = Table(0.15, 1.35, -0.5, 0.5)
+
+
+@pytest.mark.parametrize('along, at, center, piece_count', [
+    ('x', 0.0, 0.50, 2),     # s5: along x, tunnel inside the span
+    ('y', 0.62, 0.0, 2),     # along y, tunnel in the middle
+    ('y', 0.62, -0.40, 1),   # tunnel at the table edge: only one piece on the table
+])
+def test_divider_boxes_are_wall_pieces_then_the_lintel(along: str, at: float, center: float,
+                                                       piece_count: int) -> None:
+    divider = Divider(along=along, at=at, thickness=0.04, height=0.25, tunnel_center=center,
+                      tunnel_width=0.20, tunnel_height=0.08)
+    i = 0 if along == 'x' else 1           # the wall's own axis; 1 - i is across it
+    span = (TABLE.x_min, TABLE.x_max) if along == 'x' else (TABLE.y_min, TABLE.y_max)
+    assert divider.span(TABLE) == span
+    *pieces, lintel = divider.boxes(TABLE)
+    for box in pieces + [lintel]:
+        assert box.yaw == 0.0
+        assert box.center[1 - i] == at and box.size[1 - i] == 0.04
+    # The lintel spans the tunnel, from the tunnel height to the wall height.
+    assert lintel.base_z == 0.08
+    assert lintel.center[i] == center
+    assert lintel.size[i] == pytest.approx(0.20)
+    assert lintel.size[2] == pytest.approx(0.25 - 0.08)
+    # The pieces stand on the table, full height, and with the tunnel cover the span.
+    assert all(box.base_z == 0.0 and box.size[2] == 0.25 for box in pieces)
+    intervals = sorted((box.center[i] - box.size[i] / 2, box.center[i] + box.size[i] / 2)
+                       for box in pieces + [lintel])
+    assert intervals[0][0] == pytest.approx(span[0])
+    assert intervals[-1][1] == pytest.approx(span[1])
+    assert all(a[1] == pytest.approx(b[0]) for a, b in zip(intervals, intervals[1:]))
+    assert len(pieces) == piece_count
 
 
 def test_object_taller_than_the_tunnel_is_not_an_error(tmp_path: Path) -> None:

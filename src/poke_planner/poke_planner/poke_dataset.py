@@ -37,6 +37,11 @@ class PokeDataset:
         return float(np.mean(np.hypot(self.rows[:, 2], self.rows[:, 3])))
 
     @property
+    def long_displacement(self) -> float:
+        """A long poke: the 75th percentile of the displacements."""
+        return float(np.percentile(np.hypot(self.rows[:, 2], self.rows[:, 3]), 75))
+
+    @property
     def max_displacement(self) -> float:
         return float(np.max(np.hypot(self.rows[:, 2], self.rows[:, 3])))
 

@@ -35,8 +35,11 @@ class PokeRRT(Planner):
             stats.iterations += 1
             target, is_goal = sampler.sample()
             near = tree.nearest(target, position_only=is_goal)
+            if near is None:
+                break
             actions = self.candidate_actions(tree.nodes[near].pose, target, rng)
             new = self.extend(tree, near, actions, target, is_goal, problem, termination, stats)
+            tree.record_extension(near, new is not None, self.settings.max_extension_failures)
             if new is not None and problem.goal.contains(tree.nodes[new].pose):
                 goal_nodes.append(new)
                 if stop_at_goal:
@@ -106,7 +109,8 @@ class PokeRRT(Planner):
                 f'no plan within the {termination.time_budget_s:.1f} s time budget '
                 f'({len(tree)} nodes, {stats.simulated_pokes} simulated pokes)',
                 stats=stats, graph=tree.snapshot())
+        limit = (f'the node limit of {termination.max_nodes} nodes' if len(tree) >= termination.max_nodes
+                 else 'every node of the tree failed to extend')
         return PlanningResult(
-            PlanResult.NO_PLAN,
-            f'no plan within the node limit of {termination.max_nodes} nodes '
-            f'({stats.simulated_pokes} simulated pokes)', stats=stats, graph=tree.snapshot())
+            PlanResult.NO_PLAN, f'no plan: {limit} ({stats.simulated_pokes} simulated pokes)',
+            stats=stats, graph=tree.snapshot())

@@ -1,15 +1,17 @@
 """PokeRRT* (journal version): PokeRRT, then anytime refinement towards fewer pokes.
 
 It starts from the PokeRRT tree and its first solution, then keeps growing the same tree for
-`refine_time_s` with three changes, and returns the plan with the fewest pokes seen:
-- choose-parent: among the nodes within r of q_rand (r = mean displacement of random pokes),
-  extend the one with the fewest pokes (nearest first among equals);
+`refine_time_s` with these changes, and returns the plan with the fewest pokes seen:
+- choose-parent by poke count: for a uniform q_rand, among the nodes within r of it
+  (r = mean displacement of random pokes) the one with the fewest pokes, nearest first among
+  equals; for the goal sample, the node with the lowest pokes + (distance to the goal region
+  / a long poke's displacement), a best-first (A*-like) choice;
 - Δq proposals: the random-poke data set predicts q'_new = q_near ⊕ Δq for each of its pokes;
   the `delta_q_proposals` predictions closest to q_rand are re-simulated as the edge
   (cone-filtered candidates are the fall-back when none of them is valid);
 - rewiring by poke count: a new node makes every node within `rewire_radius_fraction` · r of
-  it that needs more pokes inactive, and nodes that cannot beat the best plan even with
-  maximal pokes are never extended (branch and bound).
+  it that needs more pokes inactive, and nodes that cannot beat the best plan even if every
+  further poke went as far as the farthest random poke are never extended (branch and bound).
 Departure from the journal, on purpose: kinodynamic edges cannot be reconnected exactly, so
 "rewiring" prunes dominated nodes instead of re-parenting them (the idea of SST's witnesses).
 Because it starts from PokeRRT's tree, it never returns more pokes than PokeRRT did.
@@ -58,47 +60,50 @@ class PokeRRTStar(PokeRRT):
                stats: PlanningStats, best: int) -> list[int]:
         """Grow towards plans with fewer than `best` pokes until `refine_end`; new goal nodes."""
         sampler = self.sampler(problem, rng)
-        radius = dataset.mean_displacement
-        step = 1.2 * dataset.max_displacement  # optimistic: the farthest a poke ever went
         goal_nodes: list[int] = []
         while termination.elapsed() < refine_end and not termination.should_stop(len(tree)):
             stats.iterations += 1
             target, is_goal = sampler.sample()
-            near = self.choose_parent(tree, target, radius, step, problem, best)
+            near = self.choose_parent(tree, target, is_goal, dataset, problem, best)
             if near is None:
-                continue
+                break  # no node can lead to a plan with fewer pokes
             pose = tree.nodes[near].pose
+            new = None
             for actions in (self.delta_q_actions(pose, target, dataset),
                             self.candidate_actions(pose, target, rng)):
                 new = self.extend(tree, near, actions, target, is_goal, problem, termination, stats)
                 if new is not None:
                     break
+            tree.record_extension(near, new is not None, self.settings.max_extension_failures)
             if new is None:
                 continue
-            self.rewire(tree, new, self.settings.rewire_radius_fraction * radius)
+            self.rewire(tree, new, self.settings.rewire_radius_fraction * dataset.mean_displacement)
             if problem.goal.contains(tree.nodes[new].pose):
                 goal_nodes.append(new)
                 best = min(best, tree.nodes[new].pokes)
         return goal_nodes
 
-    def choose_parent(self, tree: PokeTree, target: PlanarPose, radius: float, step: float,
-                      problem: PlanningProblem, best: int) -> int | None:
-        """The active node with the fewest pokes within `radius` of `target` that can still
-        beat `best` (else the nearest such node, or None)."""
-        count = len(tree)
+    def choose_parent(self, tree: PokeTree, target: PlanarPose, is_goal: bool,
+                      dataset: PokeDataset, problem: PlanningProblem, best: int) -> int | None:
+        """The node to extend towards `target` (see the module docstring), or None when no
+        active node can still lead to a plan with fewer than `best` pokes."""
         pokes = np.array([n.pokes for n in tree.nodes])
         goal = PlanarPose(problem.goal.position[0], problem.goal.position[1], 0.0)
-        to_goal = tree.distances(goal, position_only=True)
-        remaining = np.maximum(1, np.ceil(np.maximum(0.0, to_goal - problem.goal.tolerance) / step))
-        usable = tree.active[:count] & (pokes + remaining < best)
+        gap = np.maximum(0.0, tree.distances(goal, position_only=True) - problem.goal.tolerance)
+        lower_bound = pokes + np.maximum(1, np.ceil(gap / (1.2 * dataset.max_displacement)))
+        usable = tree.active[:len(tree)] & (lower_bound < best)
         if not usable.any():
             return None
-        distances = tree.distances(target, position_only=True)
-        near = usable & (distances <= radius)
+        candidates = np.flatnonzero(usable)
+        if is_goal:
+            score = pokes[candidates] + gap[candidates] / dataset.long_displacement
+            return int(candidates[np.lexsort((gap[candidates], score))[0]])
+        distances = tree.distances(target, position_only=True)[candidates]
+        near = distances <= dataset.mean_displacement
         if near.any():
-            candidates = np.flatnonzero(near)
-            return int(candidates[np.lexsort((distances[candidates], pokes[candidates]))[0]])
-        return int(np.flatnonzero(usable)[np.argmin(distances[usable])])
+            close = candidates[near]
+            return int(close[np.lexsort((distances[near], pokes[close]))[0]])
+        return int(candidates[np.argmin(distances)])
 
     def delta_q_actions(self, pose: PlanarPose, target: PlanarPose,
                         dataset: PokeDataset) -> list[PokeAction]:

@@ -2,36 +2,87 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
+
+
+def _setting(default: Any, description: str) -> Any:
+    """A field with its `description` (metadata), which planner_node gives its parameter."""
+    return field(default=default, metadata={'description': description})
 
 
 @dataclass(frozen=True)
 class PlannerSettings:
     """Every tunable of PokeRRT and PokeRRT*; see config/planner.yaml for their meaning."""
 
-    goal_bias: float = 0.3
-    cone_half_angle_deg: float = 35.0
-    contour_samples: int = 24
-    corner_margin: float = 0.01
-    d_extend: float = 0.03
-    speed_min: float = 0.3
-    speed_max: float = 1.0
-    speeds_per_point: int = 3
-    goal_tolerance: float = 0.05
-    time_budget_s: float = 240.0
-    max_nodes: int = 5000
-    seed: int = 0
-    yaw_weight: float = 0.1
-    sample_margin: float = 0.05
-    obstacle_clearance: float = 0.005
-    arm_reach: float = 0.85
-    max_slide: float = 0.25
+    goal_bias: float = _setting(
+        0.3,
+        'probability that q_rand is the goal instead of a uniform sample on the table, in [0, 1]')
+    cone_half_angle_deg: float = _setting(
+        35.0,
+        'half angle of the cone behind the object, seen from q_rand, in which contact points are '
+        'kept (degrees, (0, 90])')
+    contour_samples: int = _setting(
+        24,
+        'contour points sampled per extension, before the cone and corner filters')
+    corner_margin: float = _setting(
+        0.01,
+        'contact points closer than this to a corner of the object are dropped (m)')
+    d_extend: float = _setting(
+        0.03,
+        'distance of the striking point outside the contour along the outward normal (m)')
+    speed_min: float = _setting(0.3, 'slowest end-effector strike speed (m/s)')
+    speed_max: float = _setting(1.0, 'fastest end-effector strike speed (m/s)')
+    speeds_per_point: int = _setting(
+        3,
+        'strike speeds tried per kept contact point (the first is the fastest feasible one)')
+    goal_tolerance: float = _setting(
+        0.05,
+        'goal region radius used when a request gives tolerance <= 0 (m)')
+    time_budget_s: float = _setting(
+        240.0,
+        'wall-clock planning budget per request (s); TIMEOUT when it runs out')
+    max_nodes: int = _setting(
+        5000,
+        'node limit of the planning graph per request; NO_PLAN when it is reached')
+    seed: int = _setting(
+        0,
+        'seed of the random generator; every request uses it, so the same request gives the same '
+        'plan')
+    yaw_weight: float = _setting(
+        0.1,
+        'weight of the yaw difference in the SE(2) distance sqrt(dx^2 + dy^2 + (w dyaw)^2) '
+        '(m/rad)')
+    sample_margin: float = _setting(
+        0.05,
+        'uniform samples of q_rand keep this far inside the table edges (m)')
+    obstacle_clearance: float = _setting(
+        0.005,
+        'the object footprint is grown by this much when tested against obstacles (m)')
+    arm_reach: float = _setting(
+        0.85,
+        'reach of robot 1 from its base: starts whose nearest contour point is farther are '
+        'refused (m)')
+    max_slide: float = _setting(
+        0.25,
+        'farthest a single poke slides the object: goals farther than reach + this are refused '
+        '(m)')
+    max_extension_failures: int = _setting(
+        8,
+        'a node whose extension fails this many times in a row is no longer chosen as nearest')
     # PokeRRT* only
-    dataset_size: int = 300
-    delta_q_proposals: int = 8
-    refine_time_s: float = 2.0
-    rewire_radius_fraction: float = 0.25
+    dataset_size: int = _setting(
+        300,
+        'PokeRRT* only: random pokes simulated for the displacement data set')
+    delta_q_proposals: int = _setting(
+        8,
+        'PokeRRT* only: data-set predictions closest to q_rand re-simulated per extension')
+    refine_time_s: float = _setting(
+        2.0,
+        'PokeRRT* only: time spent after the first solution looking for fewer pokes (s)')
+    rewire_radius_fraction: float = _setting(
+        0.25,
+        'PokeRRT* only: rewiring radius as a fraction of the mean random-poke displacement')
 
     def __post_init__(self) -> None:
         problems = []
@@ -41,7 +92,8 @@ class PlannerSettings:
             problems.append(f'cone_half_angle_deg must be in (0, 90], got {self.cone_half_angle_deg}')
         if not 0.0 < self.speed_min <= self.speed_max:
             problems.append(f'need 0 < speed_min <= speed_max, got {self.speed_min}, {self.speed_max}')
-        for name in ('contour_samples', 'speeds_per_point', 'max_nodes', 'dataset_size'):
+        for name in ('contour_samples', 'speeds_per_point', 'max_nodes', 'dataset_size',
+                     'max_extension_failures'):
             if getattr(self, name) < 1:
                 problems.append(f'{name} must be at least 1, got {getattr(self, name)}')
         for name in ('d_extend', 'goal_tolerance', 'time_budget_s', 'arm_reach', 'max_slide'):

@@ -28,6 +28,7 @@ class PokeTree:
         self.nodes: list[Node] = []
         self._xyz = np.empty((capacity, 3))
         self.active = np.zeros(capacity, dtype=bool)  # False: pruned from parent selection
+        self.failures = np.zeros(capacity, dtype=int)  # consecutive failed extensions
         self.add(root, -1, None)
 
     def __len__(self) -> int:
@@ -38,6 +39,7 @@ class PokeTree:
         if index == len(self._xyz):
             self._xyz = np.concatenate([self._xyz, np.empty_like(self._xyz)])
             self.active = np.concatenate([self.active, np.zeros_like(self.active)])
+            self.failures = np.concatenate([self.failures, np.zeros_like(self.failures)])
         pokes = 0 if parent < 0 else self.nodes[parent].pokes + 1
         self.nodes.append(Node(pose, parent, action, pokes))
         self._xyz[index] = (pose.x, pose.y, pose.yaw)
@@ -50,10 +52,23 @@ class PokeTree:
         weight = 0.0 if position_only else self.yaw_weight
         return distances_to(xyz[:, 0], xyz[:, 1], xyz[:, 2], target, weight)
 
-    def nearest(self, target: PlanarPose, position_only: bool = False) -> int:
-        """Index of the nearest active node."""
-        d = np.where(self.active[:len(self.nodes)], self.distances(target, position_only), np.inf)
+    def nearest(self, target: PlanarPose, position_only: bool = False) -> int | None:
+        """Index of the nearest active node (None when every node is inactive)."""
+        active = self.active[:len(self.nodes)]
+        if not active.any():
+            return None
+        d = np.where(active, self.distances(target, position_only), np.inf)
         return int(np.argmin(d))
+
+    def record_extension(self, index: int, succeeded: bool, max_failures: int) -> None:
+        """Count consecutive failed extensions of node `index`; retire it after `max_failures`.
+
+        A node pressed against a wall, or whose every poke drops the object, would otherwise
+        be the nearest node for many samples and waste their simulations.
+        """
+        self.failures[index] = 0 if succeeded else self.failures[index] + 1
+        if self.failures[index] >= max_failures:
+            self.active[index] = False
 
     def path_to(self, index: int) -> list[int]:
         """Node indices from the root to `index`."""

@@ -76,13 +76,23 @@ class PandaArm:
         self.set_configuration(STOW_CONFIGURATION)
 
     def configuration(self) -> np.ndarray:
+        return self.joint_state()[0]
+
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Arm joint positions (rad) and velocities (rad/s) at the current state."""
         states = pb.getJointStates(self.body, ARM_JOINTS, physicsClientId=self.client)
-        return np.array([s[0] for s in states])
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
 
     def command_velocities(self, qd: np.ndarray) -> None:
         """Joint-velocity control with the URDF torque limits as motor forces."""
         pb.setJointMotorControlArray(
             self.body, ARM_JOINTS, pb.VELOCITY_CONTROL, targetVelocities=[float(v) for v in qd],
+            forces=[float(f) for f in self.torque_limits], physicsClientId=self.client)
+
+    def command_positions(self, q: np.ndarray) -> None:
+        """Joint-position control towards `q` with the URDF torque limits as motor forces."""
+        pb.setJointMotorControlArray(
+            self.body, ARM_JOINTS, pb.POSITION_CONTROL, targetPositions=[float(v) for v in q],
             forces=[float(f) for f in self.torque_limits], physicsClientId=self.client)
 
     # --- kinematics ----------------------------------------------------------------------

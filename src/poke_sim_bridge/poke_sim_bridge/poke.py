@@ -18,7 +18,7 @@ import numpy as np
 import pybullet as pb
 
 from poke_interfaces_py.domain import PlanarPose, PokeAction
-from poke_sim_bridge.panda import ARM_JOINTS
+from poke_sim_bridge.panda import ARM_JOINTS, STOW_CONFIGURATION
 from poke_sim_bridge.world import PokeWorld
 
 
@@ -32,6 +32,11 @@ class PokeSettings:
     rest_linear_speed: float = 1e-3
     rest_yaw_rate: float = 0.01
     max_tilt: float = math.radians(20.0)
+    # The strike is a few centimetres long: the Jacobian barely changes between steps.
+    jacobian_update_steps: int = 4
+    # Execution only (`PokeSimulator.execute`): joint-space moves before and after the strike.
+    approach_height: float = 0.12
+    approach_speed_fraction: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -74,6 +79,7 @@ class PokeOutcome:
 
 
 StepHook = Callable[[float], None]
+PhaseHook = Callable[[str], None]
 
 
 class PokeSimulator:
@@ -82,8 +88,8 @@ class PokeSimulator:
     def __init__(self, world: PokeWorld, settings: PokeSettings = PokeSettings()) -> None:
         self.world = world
         self.settings = settings
-        self._arm_obstacles = [world.table, *world.obstacles]
-        self._object_obstacles = [*world.obstacles, *(a.body for a in world.arms[1:])]
+        self._arm_obstacles = frozenset([world.table, *world.obstacles])
+        self._object_obstacles = frozenset([*world.obstacles, *(a.body for a in world.arms[1:])])
         self._cached_key: tuple | None = None
         self._cached_configs: tuple[np.ndarray, np.ndarray] | str = ''
 
@@ -170,6 +176,39 @@ class PokeSimulator:
                            off_table=off_table, tipped=tipped,
                            joint_speed_ratio=configs.joint_speed_ratio, **flags)
 
+    def execute(self, action: PokeAction, on_step: StepHook | None = None,
+                on_phase: PhaseHook | None = None) -> PokeOutcome:
+        """Carry out `action` on the world as it is, the way the hardware would.
+
+        Unlike `simulate`, nothing is teleported: the arm moves in joint space (at
+        `approach_speed_fraction` of its velocity limits) from where it is to above the
+        striking point and down to it, strikes, lifts away and returns to its stowed
+        configuration while the object slides to rest. `on_phase` hears 'MOVING',
+        'STRIKING' and 'RETRACTING'; `on_step` is called after every physics step.
+        """
+        world, arm = self.world, self.world.arm
+        resting = arm.configuration()  # IK queries teleport the arm: put it back afterwards
+        plan = self._execution_configurations(action)
+        arm.set_configuration(resting)
+        if isinstance(plan, str):
+            return PokeOutcome(final_pose=None, infeasible_reason=plan)
+        configs, q_above, q_lift = plan
+        notify = on_phase or (lambda phase: None)
+        notify('MOVING')
+        sim_time = self._move_joints(q_above, 0.0, on_step)
+        sim_time = self._move_joints(configs.strike, sim_time, on_step)
+        notify('STRIKING')
+        flags = {'arm_collision': False, 'object_collision': False}
+        sim_time += self._strike(action, flags, on_step)
+        notify('RETRACTING')
+        sim_time = self._move_joints(q_lift, sim_time, on_step)
+        sim_time = self._move_joints(STOW_CONFIGURATION, sim_time, on_step)
+        off_table, tipped = False, False
+        if not any(flags.values()):
+            sim_time, off_table, tipped = self._slide(sim_time, flags, on_step)
+        return PokeOutcome(final_pose=world.object_pose(), sim_time=sim_time, off_table=off_table,
+                           tipped=tipped, joint_speed_ratio=configs.joint_speed_ratio, **flags)
+
     # --- phases ----------------------------------------------------------------------------
     def _strike(self, action: PokeAction, flags: dict[str, bool],
                 on_step: StepHook | None) -> float:
@@ -177,14 +216,16 @@ class PokeSimulator:
         direction = np.array([*action.direction, 0.0])
         contact = np.array([*action.contact_point, action.height])
         velocity = action.speed * direction
-        sim_time = 0.0
+        sim_time, steps = 0.0, 0
         while sim_time < self.settings.max_strike_time:
             position, _ = arm.ee_pose()
             if float(np.dot(position - contact, direction)) > self.settings.follow_through:
                 break
-            qd = arm.joint_velocities_for(arm.configuration(), velocity)
-            arm.command_velocities(np.clip(qd, -arm.velocity_limits, arm.velocity_limits))
+            if steps % self.settings.jacobian_update_steps == 0:
+                qd = arm.joint_velocities_for(arm.configuration(), velocity)
+                arm.command_velocities(np.clip(qd, -arm.velocity_limits, arm.velocity_limits))
             world.step()
+            steps += 1
             sim_time += world.time_step
             if on_step is not None:
                 on_step(sim_time)
@@ -220,9 +261,41 @@ class PokeSimulator:
                 break
         return sim_time, False, False
 
+    def _execution_configurations(
+            self, action: PokeAction) -> tuple[StrikeConfigurations, np.ndarray, np.ndarray] | str:
+        """Strike configurations plus the ones above the striking point and after the lift."""
+        configs = self.strike_configurations(action)
+        if isinstance(configs, str):
+            return configs
+        arm, rise = self.world.arm, np.array([0.0, 0.0, self.settings.approach_height])
+        end = np.array([*action.contact_point, action.height]) + \
+            self.settings.follow_through * np.array([*action.direction, 0.0])
+        q_above = arm.solve_ik(np.array([*action.striking_point, action.height]) + rise,
+                               action.direction_yaw, seed=configs.strike)
+        q_lift = arm.solve_ik(end + rise, action.direction_yaw, seed=configs.contact)
+        if q_above is None or q_lift is None:
+            return 'no collision-free approach from above the striking point'
+        return configs, q_above, q_lift
+
+    def _move_joints(self, target: np.ndarray, sim_time: float, on_step: StepHook | None) -> float:
+        """Joint-space straight line to `target` under position control, joint-speed limited."""
+        world, arm = self.world, self.world.arm
+        start = arm.configuration()
+        speeds = self.settings.approach_speed_fraction * arm.velocity_limits
+        duration = max(float(np.max(np.abs(target - start) / speeds)), world.time_step)
+        elapsed = 0.0
+        while elapsed < duration + 0.1:
+            fraction = min(1.0, elapsed / duration)
+            arm.command_positions(start + fraction * (target - start))
+            world.step()
+            elapsed += world.time_step
+            if on_step is not None:
+                on_step(sim_time + elapsed)
+        return sim_time + elapsed
+
     def _arm_in_collision(self, q: np.ndarray, ignore_object: bool = False) -> bool:
         world = self.world
         world.arm.set_configuration(q)
         pb.performCollisionDetection(physicsClientId=world.client)
-        others = list(self._arm_obstacles) + ([] if ignore_object else [world.object])
+        others = self._arm_obstacles if ignore_object else self._arm_obstacles | {world.object}
         return world.touching(world.arm.body, others)

@@ -161,8 +161,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.resolution <= 0:
         parser.error('--resolution must be positive')
-    names = args.scenarios.split(',') if args.scenarios else scenario_names()
     try:
+        names = args.scenarios.split(',') if args.scenarios else scenario_names()
         scenarios = [load_scenario(name.strip()) for name in names]
     except ScenarioError as exc:
         parser.error(str(exc))

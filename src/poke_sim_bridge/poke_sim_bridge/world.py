@@ -3,8 +3,9 @@
 The world's state between pokes is fully described by the object's resting planar pose: the
 arm is placed at the striking configuration for every poke, and `place_object` re-creates
 the object body so that no contact cache or solver state survives from earlier pokes. This
-makes a poke a pure function of (pose, action) — a planner can "restore" any graph node and
-a fresh world re-simulates a plan exactly (checked in the tests).
+makes a poke a pure function of (pose, action), together with deterministic broadphase pair
+ordering — a planner can "restore" any graph node and a fresh world re-simulates a plan
+exactly (checked in the tests).
 """
 from __future__ import annotations
 
@@ -43,6 +44,9 @@ class PokeWorld:
         self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
         pb.setGravity(0.0, 0.0, -9.81, physicsClientId=self.client)
         pb.setTimeStep(time_step, physicsClientId=self.client)
+        # Without this, the broadphase's pair order depends on earlier motions (IK probes,
+        # earlier pokes near obstacles) and a poke's outcome drifts with the world's history.
+        pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=self.client)
         self.table = self._add_table()
         self.obstacles = [self._add_static_box(box) for box in scenario.static_boxes()]
         chosen = scenario.robots if robots == 'all' else scenario.robots[:1]
@@ -114,10 +118,10 @@ class PokeWorld:
         self.place_object(snapshot.pose)
 
     # --- contacts --------------------------------------------------------------------------
-    def touching(self, body: int, others: list[int]) -> bool:
-        """True if `body` has a contact point with any of `others` after the last step."""
-        return any(pb.getContactPoints(body, other, physicsClientId=self.client)
-                   for other in others)
+    def touching(self, body: int, others: frozenset[int]) -> bool:
+        """True if `body` has a contact point with any body in `others` after the last step."""
+        return any(contact[2] in others
+                   for contact in pb.getContactPoints(body, physicsClientId=self.client))
 
     def step(self) -> None:
         pb.stepSimulation(physicsClientId=self.client)

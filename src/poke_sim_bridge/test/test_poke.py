@@ -103,3 +103,37 @@ def test_unreachable_striking_point_is_refused(simulator):
     far = PlanarPose(1.2, 0.0, 0.0)
     outcome = simulator.simulate(far, poke(MINUS_X_FACE, 0.5, pose=far))
     assert 'out of reach' in outcome.reason
+
+
+def test_executed_poke_moves_the_object_like_the_rollout_without_teleporting_it():
+    with PokeWorld(make_scenario(), robots='all') as world:
+        simulator = PokeSimulator(world)
+        action = poke(MINUS_X_FACE, 0.5)
+        predicted = simulator.simulate(START, action).final_pose
+        world.place_object(START)
+        phases = []
+        executed = simulator.execute(action, on_phase=phases.append)
+    assert executed.ok, executed.reason
+    assert phases == ['MOVING', 'STRIKING', 'RETRACTING']
+    assert executed.final_pose.distance_to(predicted) < 0.02
+    assert executed.sim_time > 1.0  # approach, strike, retract and slide all took sim time
+
+
+def test_poke_outcome_does_not_depend_on_history_near_obstacles():
+    import numpy as np
+    from poke_sim_bridge.contour import contour_point, make_poke, perimeter
+    posts = (Box((0.62, 0.12), (0.08, 0.08, 0.1)), Box((0.62, -0.2), (0.08, 0.08, 0.1)))
+    scenario = make_scenario(obstacles=posts)
+    rng = np.random.default_rng(0)
+    cases = []
+    for _ in range(40):
+        pose = PlanarPose(float(rng.uniform(0.35, 0.55)), float(rng.uniform(-0.25, 0.25)),
+                          float(rng.uniform(-3.0, 3.0)))
+        point, normal, _ = contour_point(pose, BOX_SIZE, float(rng.uniform(0, perimeter(BOX_SIZE))))
+        cases.append((pose, make_poke(point, normal, float(rng.uniform(0.3, 0.7)), D_EXTEND, HEIGHT)))
+    with PokeWorld(scenario) as world:
+        simulator = PokeSimulator(world)
+        with_history = [simulator.simulate(pose, action).final_pose for pose, action in cases]
+    for (pose, action), expected in zip(cases[::4], with_history[::4]):
+        with PokeWorld(scenario) as fresh:
+            assert PokeSimulator(fresh).simulate(pose, action).final_pose == expected

@@ -1,0 +1,94 @@
+# Parameters of planner_node (ros2 run poke_planner planner_node --ros-args --params-file
+# config/planner.yaml). Every parameter is read once at start-up and is read-only afterwards:
+# restart the node to change one. A bad value stops the node with an error naming it.
+# A number parameter also takes an integer (-p time_budget_s:=30 means 30.0).
+# The planner settings below are the defaults of poke_planner.settings.PlannerSettings; a test
+# keeps the two in step.
+planner_node:
+  ros__parameters:
+    # Scenario to plan in: 's1'..'s6' (config/s<N>.yaml, found through the installed share
+    # directory or $POKE_CONFIG_DIR) or a path to a scenario file. s1 has no obstacles: the
+    # quickest scenario to try the stack with.
+    scenario: s1
+    # 'pokerrt' or 'pokerrt_star'. PokeRRT is the paper's planner and answers fastest;
+    # PokeRRT* spends refine_time_s more per request on plans with fewer pokes and simulates a
+    # random-poke data set on its first request (cached in $POKERRT_CACHE_DIR).
+    planner: pokerrt
+
+    # --- sampling (SPEC §6 step 1) --------------------------------------------------------
+    # Probability [0, 1] that q_rand is the goal rather than a uniform sample on the table.
+    # 0.3: most samples still explore (needed around obstacles and through S5's tunnel), while
+    # about one extension in three heads straight for the goal.
+    goal_bias: 0.3
+    # Uniform samples of q_rand stay this far (m) inside the table edges. 0.05 m, about half
+    # the object's short side: a target at the very edge only invites pokes off the table.
+    sample_margin: 0.05
+    # Weight (m/rad) of the yaw difference in the distance sqrt(dx^2 + dy^2 + (w dyaw)^2) used
+    # to pick the nearest node. 0.1: a 90 degree turn counts like 16 cm, so position
+    # dominates (the goal region ignores yaw) without ignoring orientation altogether.
+    yaw_weight: 0.1
+    # A node whose extension fails this many times in a row is no longer chosen as nearest.
+    # 8: by then the node is most likely boxed in (against an obstacle, at the table edge or
+    # beyond robot 1's reach), and further tries only spend simulations.
+    max_extension_failures: 8
+
+    # --- candidate pokes (SPEC §6 steps 2-4) ----------------------------------------------
+    # Contour points sampled per extension before filtering. 24: after the cone and corner
+    # filters a handful remain, enough to choose from without simulating dozens of pokes.
+    contour_samples: 24
+    # Half angle (degrees, (0, 90]) of the cone behind the object, facing away from q_rand,
+    # in which contact points are kept. 35: strikes that drive the object roughly towards
+    # q_rand; wider cones add pokes that mostly spin the object.
+    cone_half_angle_deg: 35.0
+    # Contact points closer than this (m) to a corner are dropped: 0.01 m, because a strike
+    # right at a corner glances off or spins the object unpredictably.
+    corner_margin: 0.01
+    # Distance (m) of the striking point outside the contour, where the strike starts. 0.03 m:
+    # room for the end effector to get up to speed before contact, while staying close enough
+    # to strike an object standing near an obstacle.
+    d_extend: 0.03
+    # End-effector strike speeds (m/s). [0.3, 1.0] is the journal's range (SPEC §6 step 4);
+    # a speed the arm cannot reach at a contact point is never tried there.
+    speed_min: 0.3
+    speed_max: 1.0
+    # Speeds tried per kept contact point; the first is the fastest feasible one, the others
+    # are drawn uniformly below it. 3: a long, a medium and a short poke from each point.
+    speeds_per_point: 3
+    # Reach of robot 1 (m) from its base; starts farther away are refused as INVALID_START.
+    # 0.85 m: the Franka Panda's reach.
+    arm_reach: 0.85
+    # Farthest one poke slides the object (m); goals beyond reach + this are refused as
+    # INVALID_GOAL instead of searching for the whole time budget. 0.25 m: above the
+    # longest random-poke slides of the scenario objects (about 0.2 m).
+    max_slide: 0.25
+    # The object's footprint is grown by this (m) when tested against obstacles. 0.005 m:
+    # a margin for the simulator's contact tolerance, small enough for S5's tunnel.
+    obstacle_clearance: 0.005
+
+    # --- goal and termination --------------------------------------------------------------
+    # Goal region radius (m) when a request's tolerance is <= 0. 0.05 m: the scenarios'
+    # goal tolerance and the executor's replanning threshold (SPEC §6: 5 cm).
+    goal_tolerance: 0.05
+    # Wall-clock budget (s) per request; TIMEOUT when spent. 240 s: the paper's trial limit,
+    # so results compare with SPEC §8. Lower it for interactive use.
+    time_budget_s: 240.0
+    # Node limit of the planning graph per request; NO_PLAN when reached. 5000: far above
+    # what a successful search needs, it only bounds memory and nearest-neighbour time.
+    max_nodes: 5000
+    # Seed of the random generator. Every request uses exactly this seed, so the same request
+    # to the same node gives the same plan; change it to get another plan.
+    seed: 0
+
+    # --- PokeRRT* only ---------------------------------------------------------------------
+    # Random pokes simulated for the displacement data set (rewiring radius and delta-q
+    # proposals). 300: a stable mean displacement in a few seconds of simulation.
+    dataset_size: 300
+    # Data-set predictions closest to q_rand re-simulated per extension. 8: a few
+    # well-aimed proposals cost less than the cone-filtered candidates they replace.
+    delta_q_proposals: 8
+    # Time (s) spent after the first solution looking for plans with fewer pokes. 2.0 s:
+    # most of the improvement comes early; it adds directly to every request's answer time.
+    refine_time_s: 2.0
+    # Rewiring radius as a fraction of the mean random-poke displacement. 0.25: nodes that
+    # close are interchangeable for the next poke, so the one needing more pokes is pruned.
+    rewire_radius_fraction: 0.25

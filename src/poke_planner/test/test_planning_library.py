@@ -1,0 +1,164 @@
+"""Unit tests of the planning library's pieces: geometry, graph, termination, determinism."""
+import math
+
+import numpy as np
+import pytest
+
+from poke_interfaces_py.domain import PlanarPose, PlanResult
+from poke_interfaces_py.scenario_loader import load_scenario
+from poke_planner.actions import candidate_contacts, in_cone, sample_speeds
+from poke_planner.planner import make_planner
+from poke_planner.problem import PlanningProblem, Termination
+from poke_planner.se2 import distance
+from poke_planner.settings import PlannerSettings
+from poke_planner.tree import PokeTree, fewest_pokes
+from poke_planner.validity import PoseValidity
+from poke_sim_bridge.contour import make_poke
+
+SIZE = (0.09, 0.14, 0.05)
+
+
+def test_in_cone_accepts_the_axis_and_rejects_beyond_the_half_angle():
+    apex, axis = (0.0, 0.0), (1.0, 0.0)
+    assert in_cone((1.0, 0.0), apex, axis, math.radians(30))
+    assert in_cone((1.0, math.tan(math.radians(29))), apex, axis, math.radians(30))
+    assert not in_cone((1.0, math.tan(math.radians(31))), apex, axis, math.radians(30))
+    assert not in_cone((-1.0, 0.0), apex, axis, math.radians(30))
+
+
+def test_candidate_contacts_lie_on_the_far_side_from_the_target_away_from_corners():
+    pose, target = PlanarPose(0.5, 0.0, 0.3), PlanarPose(0.9, 0.2, 0.0)
+    settings = PlannerSettings(contour_samples=400)
+    contacts = candidate_contacts(pose, target, SIZE, settings, np.random.default_rng(1))
+    assert contacts
+    away = np.array([pose.x - target.x, pose.y - target.y])
+    away /= np.linalg.norm(away)
+    for point, normal in contacts:
+        offset = np.array(point) - np.array(pose.position())
+        assert offset @ away / np.linalg.norm(offset) >= math.cos(settings.cone_half_angle) - 1e-9
+        assert np.dot(normal, away) > 0.0  # the strike (-normal) drives towards the target
+        corners = PoseValidity(load_scenario('s1')).scenario.object.footprint(pose)
+        assert min(math.dist(point, c) for c in corners) >= settings.corner_margin - 1e-9
+
+
+def test_striking_point_is_d_extend_out_along_the_normal_and_strike_points_inwards():
+    action = make_poke((0.4, 0.1), (0.0, -1.0), 0.5, 0.03, 0.025)
+    assert action.striking_point == pytest.approx((0.4, 0.07))
+    assert action.direction == (0.0, 1.0)
+    assert action.direction_yaw == pytest.approx(math.pi / 2)
+
+
+def test_speeds_stay_within_the_feasible_range_and_include_the_fastest():
+    settings = PlannerSettings(speeds_per_point=5)
+    speeds = sample_speeds(0.62, settings, np.random.default_rng(0))
+    assert len(speeds) == 5
+    assert speeds[0] == pytest.approx(0.62 * 0.999)
+    assert all(settings.speed_min <= v <= 0.62 for v in speeds)
+    assert sample_speeds(0.2, settings, np.random.default_rng(0)) == []
+    assert max(sample_speeds(3.0, settings, np.random.default_rng(0))) == settings.speed_max
+
+
+def test_nearest_uses_the_weighted_se2_distance_and_skips_inactive_nodes():
+    tree = PokeTree(PlanarPose(0.0, 0.0, 0.0), yaw_weight=0.1)
+    a = tree.add(PlanarPose(0.10, 0.0, math.pi), 0, None)
+    b = tree.add(PlanarPose(0.12, 0.0, 0.0), 0, None)
+    target = PlanarPose(0.10, 0.0, 0.0)
+    assert tree.nearest(target) == b  # a is closer in position but half a turn away
+    assert tree.nearest(target, position_only=True) == a
+    assert distance(tree.nodes[a].pose, target, 0.1) == pytest.approx(0.1 * math.pi)
+    tree.active[b] = False
+    assert tree.nearest(target) == 0  # root, 0.1 away; a is 0.1 * pi away in SE(2)
+    assert tree.nearest(target, position_only=True) == a
+    tree.active[:3] = False
+    assert tree.nearest(target) is None
+
+
+def test_path_extraction_picks_the_goal_node_with_fewest_pokes():
+    tree = PokeTree(PlanarPose(0.0, 0.0, 0.0), yaw_weight=0.1)
+    chain = 0
+    for k in range(3):
+        chain = tree.add(PlanarPose(0.1 * (k + 1), 0.0, 0.0), chain, None)
+    shortcut = tree.add(PlanarPose(0.3, 0.01, 0.0), 1, None)
+    assert fewest_pokes(tree, [chain, shortcut]) == shortcut
+    assert tree.path_to(shortcut) == [0, 1, shortcut]
+
+
+@pytest.fixture(scope='module')
+def s1_planner():
+    planner = make_planner('pokerrt', load_scenario('s1'))
+    yield planner
+    planner.close()
+
+
+def test_time_budget_is_honoured_with_timeout(s1_planner):
+    # A goal tolerance of 1 mm is practically unreachable: the planner must stop on time.
+    problem = PlanningProblem.from_scenario(s1_planner.scenario, tolerance=0.001)
+    result = s1_planner.solve(problem, Termination(time_budget_s=1.0, max_nodes=10_000), seed=3)
+    assert result.status is PlanResult.TIMEOUT
+    assert 'time budget' in result.reason
+    assert result.stats.planning_time_s < 1.0 + 0.3
+
+
+def test_node_limit_ends_with_no_plan(s1_planner):
+    problem = PlanningProblem.from_scenario(s1_planner.scenario, tolerance=0.001)
+    result = s1_planner.solve(problem, Termination(time_budget_s=60.0, max_nodes=3), seed=3)
+    assert result.status is PlanResult.NO_PLAN
+    assert result.stats.num_nodes == 3
+
+
+def test_seeded_runs_repeat_exactly(s1_planner):
+    problem = PlanningProblem.from_scenario(s1_planner.scenario)
+    first = s1_planner.solve(problem, seed=11)
+    second = s1_planner.solve(problem, seed=11)
+    assert first.succeeded
+    assert first.plan == second.plan
+    assert first.stats.simulated_pokes == second.stats.simulated_pokes
+
+
+@pytest.mark.parametrize('start, reason', [
+    (PlanarPose(2.0, 0.0, 0.0), 'not fully on the table'),
+    (PlanarPose(float('nan'), 0.0, 0.0), 'NaN'),
+])
+def test_invalid_starts_are_refused_with_a_reason(s1_planner, start, reason):
+    problem = PlanningProblem(s1_planner.scenario, start, s1_planner.scenario.goal)
+    result = s1_planner.solve(problem)
+    assert result.status is PlanResult.INVALID_START
+    assert reason in result.reason
+
+
+def test_goal_inside_an_obstacle_is_refused():
+    scenario = load_scenario('s2')
+    planner = make_planner('pokerrt', scenario)
+    try:
+        box = scenario.obstacles[0]
+        goal = type(scenario.goal)(box.center, 0.05)
+        result = planner.solve(PlanningProblem(scenario, scenario.object.start, goal))
+    finally:
+        planner.close()
+    assert result.status is PlanResult.INVALID_GOAL
+    assert 'cannot rest at the goal' in result.reason
+
+
+def test_goal_beyond_any_poke_is_refused():
+    scenario = load_scenario('s6')
+    planner = make_planner('pokerrt', scenario)
+    try:
+        goal = type(scenario.goal)((1.50, 0.0), 0.05)
+        result = planner.solve(PlanningProblem(scenario, scenario.object.start, goal))
+    finally:
+        planner.close()
+    assert result.status is PlanResult.INVALID_GOAL
+    assert 'farther than any poke' in result.reason
+
+
+def test_pokerrt_star_never_returns_more_pokes_than_its_pokerrt_tree():
+    scenario = load_scenario('s1')
+    planner = make_planner('pokerrt_star', scenario, PlannerSettings(refine_time_s=1.0))
+    try:
+        for seed in range(3):
+            result = planner.solve(PlanningProblem.from_scenario(scenario), seed=seed)
+            assert result.succeeded, result.reason
+            assert result.stats.initial_pokes is not None
+            assert result.plan.num_pokes <= result.stats.initial_pokes
+    finally:
+        planner.close()

@@ -1,0 +1,22 @@
+"""Seeded plans in the scenarios the issue names, each checked by replay in a fresh world."""
+import pytest
+
+from poke_interfaces_py.scenario_loader import load_scenario
+from poke_planner.plan_check import replay_plan
+from poke_planner.planner import make_planner
+from poke_planner.problem import PlanningProblem
+from poke_planner.settings import PlannerSettings
+
+
+@pytest.mark.parametrize('scenario_name', ['s1', 's3', 's5', 's6'])
+def test_seeded_plan_reaches_the_goal_when_replayed(scenario_name):
+    scenario = load_scenario(scenario_name)
+    planner = make_planner('pokerrt', scenario, PlannerSettings(time_budget_s=120.0))
+    try:
+        problem = PlanningProblem.from_scenario(scenario)
+        result = planner.solve(problem, seed=0)
+    finally:
+        planner.close()
+    assert result.succeeded, result.reason
+    assert problem.goal.contains(result.plan.poses[-1])
+    assert replay_plan(scenario, result.plan, problem.goal) is None

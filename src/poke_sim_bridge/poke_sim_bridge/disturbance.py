@@ -1,0 +1,97 @@
+"""A seeded disturbance model: the sim bridge's stand-in for the sim-to-real gap.
+
+The planner predicts pokes with the scenario's nominal object and the executor reads the
+object's pose as published. On real hardware the friction and mass differ from their
+nominal values and the tracker is noisy. With the disturbance enabled the sim bridge draws
+the object's friction and mass once per run around their nominal values and adds noise to
+every tracked pose, so executed pokes land away from the prediction and the executor has to
+cope, as it would on a real table. The same seed gives the same draws.
+
+Every draw is a normal distribution truncated to ±TRUNCATION standard deviations (tracker
+noise does not produce outliers here), and friction and mass never drop below MIN_SCALE
+times their nominal value, so both stay positive whatever the sigma.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from poke_interfaces_py.domain import PlanarPose, wrap_angle
+from poke_interfaces_py.scenario import Scenario
+
+TRUNCATION = 2.0
+"""Draws stay within this many standard deviations of their mean."""
+
+MIN_SCALE = 0.1
+"""Smallest factor a drawn friction or mass may be of its nominal value."""
+
+
+@dataclass(frozen=True)
+class DisturbanceSettings:
+    """Whether and how much the sim bridge departs from the nominal scenario.
+
+    `friction_sigma` and `mass_sigma` are relative (0.15 = 15 % of nominal);
+    `pose_noise_m` and `pose_noise_rad` are the tracker's noise per axis and in yaw.
+    """
+
+    enabled: bool = False
+    seed: int = 0
+    friction_sigma: float = 0.15
+    mass_sigma: float = 0.15
+    pose_noise_m: float = 0.002
+    pose_noise_rad: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ('friction_sigma', 'mass_sigma', 'pose_noise_m', 'pose_noise_rad'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f'{name} must be a finite number >= 0, got {value}')
+
+
+def generators(settings: DisturbanceSettings) -> tuple[np.random.Generator, np.random.Generator]:
+    """Independent generators (per-run draws, pose noise) seeded from `settings.seed`.
+
+    Separate streams keep a run's friction and mass independent of how many poses were
+    published before it.
+    """
+    runs, poses = np.random.SeedSequence(settings.seed).spawn(2)
+    return np.random.default_rng(runs), np.random.default_rng(poses)
+
+
+def perturbed_scenario(scenario: Scenario, settings: DisturbanceSettings,
+                       rng: np.random.Generator) -> Scenario:
+    """`scenario` with its object's friction and mass drawn around nominal (as is if disabled)."""
+    if not settings.enabled:
+        return scenario
+    nominal = scenario.object
+    friction = nominal.friction * _scale(rng, settings.friction_sigma)
+    mass = nominal.mass * _scale(rng, settings.mass_sigma)
+    return replace(scenario, object=replace(nominal, friction=friction, mass=mass))
+
+
+def noisy_pose(pose: PlanarPose, settings: DisturbanceSettings,
+               rng: np.random.Generator) -> PlanarPose:
+    """`pose` as a noisy tracker reports it (as is if disabled)."""
+    if not settings.enabled:
+        return pose
+    dx, dy = (_truncated_normal(rng, 0.0, settings.pose_noise_m) for _ in range(2))
+    dyaw = _truncated_normal(rng, 0.0, settings.pose_noise_rad)
+    return PlanarPose(pose.x + dx, pose.y + dy, wrap_angle(pose.yaw + dyaw))
+
+
+def _scale(rng: np.random.Generator, sigma: float) -> float:
+    """A factor around 1 with relative spread `sigma`, at least MIN_SCALE."""
+    return _truncated_normal(rng, 1.0, sigma, low=MIN_SCALE)
+
+
+def _truncated_normal(rng: np.random.Generator, mean: float, sigma: float,
+                      low: float = -math.inf) -> float:
+    """N(mean, sigma) restricted to mean ± TRUNCATION·sigma and to >= `low`, by rejection."""
+    low = max(low, mean - TRUNCATION * sigma)
+    high = mean + TRUNCATION * sigma
+    while True:
+        value = float(rng.normal(mean, sigma))
+        if low <= value <= high:
+            return value

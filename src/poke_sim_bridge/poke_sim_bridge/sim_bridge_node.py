@@ -1,0 +1,353 @@
+"""sim_bridge_node: the hardware stand-in. PyBullet plays robot 1's arm and the object tracker.
+
+It is the driver side of the strike seam (`poke_interfaces_py.strike_interface`): every
+strike is refused, or executed by `PokeSimulator.execute` with its phases reported. Like a
+motion-capture system and an arm driver it publishes the tracked object pose and robot 1's
+joint states at `pose_rate_hz`, and SIM_RESET_SERVICE starts a new run from the scenario's
+start (refused while a strike runs). With `disturbance.enabled` it stands in for the
+sim-to-real gap (`poke_sim_bridge.disturbance`). Parameters: config/sim_bridge.yaml.
+
+Threads: PyBullet is not thread-safe, so one worker thread owns the world once the node is
+up; strikes and resets are jobs on its queue. After every physics step the worker stores a
+snapshot of the state that the publishing timer reads, so publication never waits for the
+physics and keeps its rate whether a strike runs or not.
+"""
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import Future, TimeoutError as FutureTimeout
+from dataclasses import dataclass
+from functools import partial
+
+import rclpy
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from poke_interfaces_py.conversions import (
+    planar_pose_to_pose_stamped, stamp_to_ns, status_to_diagnostic,
+)
+from poke_interfaces_py.domain import PlanarPose, PokeAction, StrikeState
+from poke_interfaces_py.names import (
+    JOINT_STATES_TOPIC, OBJECT_POSE_TOPIC, SIM_RESET_SERVICE, STRIKE_STATUS_TOPIC, STRIKE_TOPIC,
+)
+from poke_interfaces_py.qos import qos_for
+from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
+from poke_interfaces_py.strike_interface import msg_to_strike, strike_status
+from poke_interfaces_py.validation import ContractError
+from poke_sim_bridge.disturbance import (
+    DisturbanceSettings, generators, noisy_pose, perturbed_scenario,
+)
+from poke_sim_bridge.panda import ARM_JOINTS
+from poke_sim_bridge.poke import PokeOutcome, PokeSimulator, StepHook
+from poke_sim_bridge.world import PokeWorld
+
+JOINT_NAMES = tuple(f'panda_joint{joint + 1}' for joint in ARM_JOINTS)
+"""Robot 1's arm joints as the Panda URDF names them, in JointState order."""
+
+JOINT_VELOCITY_LIMITS = 'joint velocity limits'
+UNREACHABLE = 'unreachable'
+RESET_TIMEOUT_S = 30.0
+
+
+@dataclass(frozen=True)
+class _Snapshot:
+    """The true object pose and robot 1's joint state after the latest physics step."""
+
+    pose: PlanarPose
+    joint_positions: list[float]
+    joint_velocities: list[float]
+
+
+class _Stopped(Exception):
+    """Raised inside a running strike when the node shuts down, to abandon it."""
+
+
+def refusal_reason(infeasible_reason: str) -> str:
+    """The contract's reason for an infeasible strike: its keyword, the simulator's detail.
+
+    The simulator's joint-speed text already starts with the keyword; every other
+    infeasibility (IK failure, collision at the striking or contact configuration, no
+    approach) means no collision-free IK, which the contract calls 'unreachable'.
+    """
+    if infeasible_reason.startswith(JOINT_VELOCITY_LIMITS):
+        return infeasible_reason
+    return f'{UNREACHABLE}: {infeasible_reason}'
+
+
+class SimBridgeNode(Node):
+    """Simulated arm driver and object tracker for one scenario (see the module docstring)."""
+
+    def __init__(self) -> None:
+        super().__init__('sim_bridge_node')
+        self._read_parameters()
+        self._scenario = load_scenario(self._scenario_name)
+        self._half_height = self._scenario.object.half_height
+        self._run_rng, self._pose_rng = generators(self._disturbance)
+        self._runs = 0
+        self._start_run()  # the worker does not exist yet: this thread may touch PyBullet
+
+        self._lock = threading.Lock()
+        self._busy: str | None = None  # what the worker is doing: a strike or a reset
+        self._seen_ids: set[int] = set()
+        self._stop = threading.Event()
+        self._jobs: queue.Queue[Callable[[], None] | None] = queue.Queue()
+
+        commands = ReentrantCallbackGroup()
+        self._pose_pub = self.create_publisher(
+            PoseStamped, OBJECT_POSE_TOPIC, qos_for(OBJECT_POSE_TOPIC))
+        self._joint_pub = self.create_publisher(
+            JointState, JOINT_STATES_TOPIC, qos_for(JOINT_STATES_TOPIC))
+        self._status_pub = self.create_publisher(
+            DiagnosticStatus, STRIKE_STATUS_TOPIC, qos_for(STRIKE_STATUS_TOPIC))
+        self.create_subscription(MultiDOFJointTrajectory, STRIKE_TOPIC, self._on_strike,
+                                 qos_for(STRIKE_TOPIC), callback_group=commands)
+        self.create_service(Trigger, SIM_RESET_SERVICE, self._on_reset, callback_group=commands)
+        self.create_timer(1.0 / self._pose_rate_hz, self._publish_state)
+
+        self._worker = threading.Thread(target=self._work, name='pybullet_worker')
+        self._worker.start()
+        self.get_logger().info(
+            f"scenario '{self._scenario.name}', real_time_factor {self._real_time_factor}, "
+            f'poses at {self._pose_rate_hz} Hz, disturbance '
+            f"{'on' if self._disturbance.enabled else 'off'}")
+
+    # --- parameters ------------------------------------------------------------------------
+    def _read_parameters(self) -> None:
+        """Declare every parameter with its descriptor and read it once (all read-only)."""
+        nominal = DisturbanceSettings()
+        self._scenario_name = self._declare(
+            'scenario', 's1', 'scenario name (s1..s6) or path of a scenario file')
+        self._real_time_factor = self._declare(
+            'real_time_factor', 1.0, 'simulated seconds per wall-clock second: 1.0 paces '
+            'strikes like the hardware, larger is faster, 0 is as fast as possible',
+            FloatingPointRange(from_value=0.0, to_value=1000.0))
+        self._pose_rate_hz = self._declare(
+            'pose_rate_hz', 50.0, 'rate of object pose and joint state messages (Hz)',
+            FloatingPointRange(from_value=30.0, to_value=1000.0))
+        self._gui = self._declare('gui', False, 'show the PyBullet GUI')
+        relative = FloatingPointRange(from_value=0.0, to_value=1.0)
+        self._disturbance = DisturbanceSettings(
+            enabled=self._declare(
+                'disturbance.enabled', nominal.enabled,
+                'draw object friction and mass per run and add noise to tracked poses'),
+            seed=self._declare(
+                'disturbance.seed', nominal.seed, 'seed of the disturbance draws',
+                IntegerRange(from_value=0, to_value=2**31 - 1)),
+            friction_sigma=self._declare(
+                'disturbance.friction_sigma', nominal.friction_sigma,
+                'relative standard deviation of the object friction', relative),
+            mass_sigma=self._declare(
+                'disturbance.mass_sigma', nominal.mass_sigma,
+                'relative standard deviation of the object mass', relative),
+            pose_noise_m=self._declare(
+                'disturbance.pose_noise_m', nominal.pose_noise_m,
+                'standard deviation of tracked x and y (m)',
+                FloatingPointRange(from_value=0.0, to_value=0.05)),
+            pose_noise_rad=self._declare(
+                'disturbance.pose_noise_rad', nominal.pose_noise_rad,
+                'standard deviation of tracked yaw (rad)',
+                FloatingPointRange(from_value=0.0, to_value=0.5)))
+
+    def _declare(self, name: str, default: object, description: str,
+                 value_range: FloatingPointRange | IntegerRange | None = None) -> object:
+        descriptor = ParameterDescriptor(description=description, read_only=True)
+        if isinstance(value_range, FloatingPointRange):
+            descriptor.floating_point_range = [value_range]
+        elif isinstance(value_range, IntegerRange):
+            descriptor.integer_range = [value_range]
+        return self.declare_parameter(name, default, descriptor).value
+
+    # --- ROS callbacks (executor threads) --------------------------------------------------
+    def _on_strike(self, msg: MultiDOFJointTrajectory) -> None:
+        """Refuse the strike at once, or claim the worker and queue its execution."""
+        try:
+            strike_id, action = msg_to_strike(msg)
+        except ContractError as exc:
+            self._refuse(stamp_to_ns(msg.header.stamp), str(exc))
+            return
+        with self._lock:
+            if self._busy is not None:
+                reason = f'busy: {self._busy} in progress'
+            elif strike_id in self._seen_ids:
+                reason = 'duplicate strike_id'
+            else:
+                reason = None
+                self._busy = f'strike {strike_id}'
+                self._seen_ids.add(strike_id)
+        if reason is not None:
+            self._refuse(strike_id, reason)
+            return
+        self._jobs.put(partial(self._execute, strike_id, action))
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """Start a new run on the worker and answer when it is in place (refused while busy)."""
+        with self._lock:
+            busy = self._busy
+            if busy is None:
+                self._busy = 'reset'
+        if busy is not None:
+            response.success, response.message = False, f'busy: {busy} in progress'
+            return response
+        done: Future[str] = Future()
+        self._jobs.put(partial(self._reset, done))
+        try:
+            response.success, response.message = True, done.result(timeout=RESET_TIMEOUT_S)
+        except FutureTimeout:
+            response.success, response.message = False, 'reset did not finish in time'
+        except Exception as exc:  # the world could not be rebuilt; say why instead of dying
+            response.success, response.message = False, f'reset failed: {exc}'
+        return response
+
+    def _publish_state(self) -> None:
+        """Publish the latest snapshot as the tracked object pose and the joint states."""
+        snapshot = self._snapshot
+        stamp = self._now()
+        # numpy Generators lock internally, so the worker may draw from _pose_rng meanwhile.
+        pose = noisy_pose(snapshot.pose, self._disturbance, self._pose_rng)
+        self._pose_pub.publish(planar_pose_to_pose_stamped(pose, stamp, self._half_height))
+        joints = JointState(name=list(JOINT_NAMES), position=snapshot.joint_positions,
+                            velocity=snapshot.joint_velocities)
+        joints.header.stamp = stamp
+        self._joint_pub.publish(joints)
+
+    # --- worker thread ---------------------------------------------------------------------
+    def _work(self) -> None:
+        """Run queued jobs until shutdown, then close the world: the only PyBullet user."""
+        while (job := self._jobs.get()) is not None:
+            try:
+                job()
+            except Exception as exc:  # e.g. a status published after the context shut down
+                self.get_logger().error(f'worker job failed: {exc!r}')
+        self._world.close()
+
+    def _start_run(self) -> None:
+        """Draw this run's disturbance and build its world: object at the start, arm stowed."""
+        scenario = perturbed_scenario(self._scenario, self._disturbance, self._run_rng)
+        self._world = PokeWorld(scenario, gui=self._gui, robots='all')
+        self._simulator = PokeSimulator(self._world)
+        self._take_snapshot()
+        self._runs += 1
+        spec = scenario.object
+        self.get_logger().info(
+            f'run {self._runs}: object friction {spec.friction:.3f}, mass {spec.mass:.4f} kg')
+
+    def _reset(self, done: Future[str]) -> None:
+        try:
+            self._world.close()
+            self._start_run()
+            done.set_result(f'run {self._runs} started at the scenario start')
+        except Exception as exc:  # reported to the caller by _on_reset
+            done.set_exception(exc)
+        finally:
+            self._release()
+
+    def _execute(self, strike_id: int, action: PokeAction) -> None:
+        """Execute one strike, reporting ACCEPTED and its phases, then how it ended."""
+        def on_phase(phase: str) -> None:
+            if phase == StrikeState.MOVING:  # the strike passed the feasibility checks
+                self._report(strike_id, StrikeState.ACCEPTED, '')
+            self._report(strike_id, StrikeState(phase), '')
+
+        try:
+            outcome, error = self._simulator.execute(action, self._paced_step(), on_phase), None
+        except _Stopped:  # shutting down: no status, the context is already gone
+            return
+        except Exception as exc:  # a simulator fault fails the strike, not the node
+            outcome, error = PokeOutcome(final_pose=None), f'simulator error: {exc!r}'
+        finally:
+            self._release()  # before the terminal status: the next strike may follow at once
+        self._report_outcome(strike_id, outcome, error)
+
+    def _report_outcome(self, strike_id: int, outcome: PokeOutcome,
+                        error: str | None) -> None:
+        """The terminal status: REFUSED if infeasible, FAILED on a fault, else DONE.
+
+        The final pose is reported as the tracker sees it (noisy when disturbed).
+        """
+        if outcome.infeasible_reason is not None:
+            self._refuse(strike_id, refusal_reason(outcome.infeasible_reason))
+            return
+        final_pose = None if outcome.final_pose is None else \
+            noisy_pose(outcome.final_pose, self._disturbance, self._pose_rng)
+        if error is not None or not outcome.ok:
+            state, reason = StrikeState.FAILED, error or outcome.reason
+        else:
+            state, reason = StrikeState.DONE, ''
+        self.get_logger().info(f'strike {strike_id} {state.value}'
+                               + (f': {reason}' if reason else ''))
+        self._report(strike_id, state, reason, final_pose)
+
+    def _paced_step(self) -> StepHook:
+        """An on_step hook for one strike: snapshot the state and pace sim time to the wall."""
+        start = time.monotonic()
+
+        def on_step(sim_time: float) -> None:
+            if self._stop.is_set():
+                raise _Stopped
+            self._take_snapshot()
+            if self._real_time_factor > 0.0:
+                delay = start + sim_time / self._real_time_factor - time.monotonic()
+                if delay > 0.0 and self._stop.wait(delay):
+                    raise _Stopped
+        return on_step
+
+    def _take_snapshot(self) -> None:
+        positions, velocities = self._world.arm.joint_state()
+        # One reference assignment: the timer sees either the old or the new snapshot.
+        self._snapshot = _Snapshot(self._world.object_pose(), positions.tolist(),
+                                   velocities.tolist())
+
+    # --- helpers ---------------------------------------------------------------------------
+    def _release(self) -> None:
+        with self._lock:
+            self._busy = None
+
+    def _refuse(self, strike_id: int, reason: str) -> None:
+        self.get_logger().warn(f'strike {strike_id} refused: {reason}')
+        self._report(strike_id, StrikeState.REFUSED, reason)
+
+    def _report(self, strike_id: int, state: StrikeState, reason: str,
+                final_pose: PlanarPose | None = None) -> None:
+        self._status_pub.publish(
+            status_to_diagnostic(strike_status(strike_id, state, reason, final_pose)))
+
+    def _now(self) -> Time:
+        return self.get_clock().now().to_msg()
+
+    def destroy_node(self) -> None:
+        """Stop the worker (abandoning a running strike) before the node goes away."""
+        self._stop.set()
+        self._jobs.put(None)
+        self._worker.join()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the node until Ctrl-C or SIGTERM; exit code 1 if its configuration is invalid."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SimBridgeNode()
+        rclpy.spin(node, executor=MultiThreadedExecutor())
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ScenarioError, ParameterException) as exc:
+        rclpy.logging.get_logger('sim_bridge_node').fatal(str(exc))
+        return 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

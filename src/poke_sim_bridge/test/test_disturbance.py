@@ -1,0 +1,76 @@
+"""The disturbance model: seeded and repeatable, the identity when disabled, draws in bounds."""
+import math
+
+import pytest
+
+from poke_interfaces_py.domain import PlanarPose
+from poke_sim_bridge.disturbance import (
+    MIN_SCALE, TRUNCATION, DisturbanceSettings, generators, noisy_pose, perturbed_scenario,
+)
+
+from conftest import START, make_scenario
+
+ON = DisturbanceSettings(enabled=True, seed=7)
+
+
+def draws(settings: DisturbanceSettings, runs: int = 5) -> list[tuple[float, float]]:
+    """(friction, mass) of `runs` consecutive runs, as the sim bridge draws them."""
+    rng, _ = generators(settings)
+    scenario = make_scenario()
+    return [(s.object.friction, s.object.mass)
+            for s in (perturbed_scenario(scenario, settings, rng) for _ in range(runs))]
+
+
+def test_same_seed_draws_same_friction_and_mass_and_runs_differ():
+    first, second = draws(ON), draws(ON)
+    assert first == second
+    assert len(set(first)) == len(first)
+    assert draws(DisturbanceSettings(enabled=True, seed=8)) != first
+
+
+def test_disabled_is_the_identity():
+    scenario = make_scenario()
+    run_rng, pose_rng = generators(DisturbanceSettings(seed=7))
+    assert perturbed_scenario(scenario, DisturbanceSettings(), run_rng) is scenario
+    assert noisy_pose(START, DisturbanceSettings(), pose_rng) == START
+
+
+def test_draws_stay_within_their_bounds_and_only_touch_friction_and_mass():
+    nominal = make_scenario()
+    rng, _ = generators(ON)
+    for _ in range(200):
+        scenario = perturbed_scenario(nominal, ON, rng)
+        for drawn, base, sigma in ((scenario.object.friction, nominal.object.friction,
+                                    ON.friction_sigma),
+                                   (scenario.object.mass, nominal.object.mass, ON.mass_sigma)):
+            assert abs(drawn / base - 1.0) <= TRUNCATION * sigma
+        assert scenario.object.size == nominal.object.size
+        assert scenario.object.start == nominal.object.start
+        assert scenario.table == nominal.table
+
+
+def test_large_sigma_keeps_friction_and_mass_positive():
+    wild = DisturbanceSettings(enabled=True, seed=3, friction_sigma=2.0, mass_sigma=2.0)
+    nominal = make_scenario().object
+    for friction, mass in draws(wild, runs=200):
+        assert friction >= MIN_SCALE * nominal.friction
+        assert mass >= MIN_SCALE * nominal.mass
+
+
+def test_pose_noise_is_seeded_and_bounded():
+    poses = [noisy_pose(PlanarPose(0.5, 0.0, math.pi - 0.001), ON, generators(ON)[1])
+             for _ in range(2)]
+    assert poses[0] == poses[1]
+    assert -math.pi <= poses[0].yaw < math.pi
+    _, rng = generators(ON)
+    for _ in range(200):
+        pose = noisy_pose(START, ON, rng)
+        assert pose != START
+        assert abs(pose.x - START.x) <= TRUNCATION * ON.pose_noise_m
+        assert abs(pose.y - START.y) <= TRUNCATION * ON.pose_noise_m
+        assert pose.yaw_error_to(START) <= TRUNCATION * ON.pose_noise_rad
+
+
+def test_negative_noise_is_rejected():
+    with pytest.raises(ValueError, match='pose_noise_m'):
+        DisturbanceSettings(pose_noise_m=-0.001)
