@@ -1,6 +1,6 @@
 # PokeRRT stack: every target sets itself up (venv + pinned deps + colcon build) idempotently.
 SHELL := /bin/bash
-.SHELLFLAGS := -eu -o pipefail -c
+.SHELLFLAGS := -e -o pipefail -c
 PYTHON ?= python3
 VENV := .venv
 VPY := $(VENV)/bin/python

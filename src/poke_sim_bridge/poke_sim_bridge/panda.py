@@ -65,11 +65,15 @@ class PandaArm:
     # --- configuration -------------------------------------------------------------------
     def set_configuration(self, q: np.ndarray) -> None:
         """Teleport the arm to `q` at rest, fingers closed, motors holding still."""
-        for joint, angle in zip(ARM_JOINTS, q):
-            pb.resetJointState(self.body, joint, float(angle), 0.0, physicsClientId=self.client)
+        self._set_arm_joints(q)
         for joint in FINGER_JOINTS:
             pb.resetJointState(self.body, joint, 0.0, 0.0, physicsClientId=self.client)
         self.command_velocities(np.zeros(len(ARM_JOINTS)))
+
+    def _set_arm_joints(self, q: np.ndarray) -> None:
+        """Teleport only the seven arm joints (the IK loop's inner step)."""
+        for joint, angle in zip(ARM_JOINTS, q):
+            pb.resetJointState(self.body, joint, float(angle), 0.0, physicsClientId=self.client)
 
     def stow(self) -> None:
         """Teleport the arm to its stowed configuration, out of the way of the object."""
@@ -138,7 +142,7 @@ class PandaArm:
         q = np.clip(seed, self.lower_limits, self.upper_limits)
         s = self.ik_settings
         for _ in range(s.max_iterations):
-            self.set_configuration(q)
+            self._set_arm_joints(q)
             current, orientation = self.ee_pose()
             error = np.concatenate([position - current,
                                     _rotation_error(target_orientation, orientation)])

@@ -58,6 +58,7 @@ class PokeWorld:
             pb.GEOM_BOX, halfExtents=[s / 2.0 for s in size], rgbaColor=[0.2, 0.4, 0.9, 1.0],
             physicsClientId=self.client)
         self.object: int | None = None
+        self._fresh_at: PlanarPose | None = None
         self.place_object(scenario.object.start)
 
     @property
@@ -78,7 +79,13 @@ class PokeWorld:
 
     # --- object state ----------------------------------------------------------------------
     def place_object(self, pose: PlanarPose) -> None:
-        """Put the object at rest at `pose` as a brand-new body (no state carried over)."""
+        """Put the object at rest at `pose` as a brand-new body (no state carried over).
+
+        Creating a body costs about 1 ms, so a body placed at `pose` and not stepped since is
+        kept: it is in exactly the state a new one would be.
+        """
+        if self._fresh_at == pose:
+            return
         if self.object is not None:
             pb.removeBody(self.object, physicsClientId=self.client)
         spec = self.scenario.object
@@ -89,6 +96,7 @@ class PokeWorld:
             physicsClientId=self.client)
         pb.changeDynamics(self.object, -1, lateralFriction=spec.friction,
                           physicsClientId=self.client)
+        self._fresh_at = pose
 
     def object_pose(self) -> PlanarPose:
         position, orientation = pb.getBasePositionAndOrientation(self.object,
@@ -125,6 +133,7 @@ class PokeWorld:
 
     def step(self) -> None:
         pb.stepSimulation(physicsClientId=self.client)
+        self._fresh_at = None
 
     # --- construction ----------------------------------------------------------------------
     def _add_table(self) -> int:

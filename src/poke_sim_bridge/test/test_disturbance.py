@@ -8,7 +8,7 @@ from poke_sim_bridge.disturbance import (
     MIN_SCALE, TRUNCATION, DisturbanceSettings, generators, noisy_pose, perturbed_scenario,
 )
 
-from conftest import START, make_scenario
+from sim_test_worlds import START, make_scenario
 
 ON = DisturbanceSettings(enabled=True, seed=7)
 

@@ -7,7 +7,7 @@ from poke_sim_bridge.contour import face_poke
 from poke_sim_bridge.poke import PokeSimulator
 from poke_sim_bridge.world import PokeWorld
 
-from conftest import BOX_SIZE, START, make_scenario
+from sim_test_worlds import BOX_SIZE, START, make_scenario
 
 D_EXTEND = 0.03
 HEIGHT = BOX_SIZE[2] / 2.0

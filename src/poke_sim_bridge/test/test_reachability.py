@@ -2,7 +2,7 @@ import numpy as np
 
 from poke_sim_bridge.reachability import reachable_mask
 
-from conftest import make_scenario
+from sim_test_worlds import make_scenario
 
 
 def test_each_robot_reaches_near_its_base_but_not_across_the_table():
