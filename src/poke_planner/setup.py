@@ -9,7 +9,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', ['../../config/planner.yaml']),
+        ('share/' + package_name + '/config', ['../../config/planner.yaml',
+                                                  '../../config/executor.yaml']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -20,6 +21,7 @@ setup(
     tests_require=['pytest'],
     entry_points={'console_scripts': [
         'planner_node = poke_planner.planner_node:main',
+        'executor_node = poke_planner.executor_node:main',
         'recorder_node = poke_planner.recorder_node:main',
         'run_report = poke_planner.run_report:main',
         'demo_runner = poke_planner.demo_runner:main',

@@ -74,7 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     say(f'run directory: {run_dir}')
     outcome: GoalOutcome | None = None
     try:
-        with running_stack(args.scenario, run_dir / 'logs', say,
+        with running_stack(scenario, run_dir / 'logs', say,
                            real_time_factor=args.real_time_factor,
                            bag_dir=run_dir / 'bag') as client:
             outcome = client.run_goal(scenario, args.timeout, say)
@@ -82,7 +82,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         say('interrupted: the stack is stopped')
     except (StackError, ContractError) as exc:
         say(f'error: {exc}')
-    report_run(run_dir, scenario)
+    try:
+        report_run(run_dir, scenario)
+    except KeyboardInterrupt:  # the stack is down and the bag closed: just stop here
+        say('interrupted: report skipped')
+        return 1
     say('')
     say(f'scenario {scenario.name}: '
         + ('no outcome' if outcome is None else outcome.text()))

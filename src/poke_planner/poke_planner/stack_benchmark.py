@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
+from poke_interfaces_py.scenario import Scenario
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.validation import ContractError
 from poke_planner.benchmark import PAPER_POKES, PAPER_TASK_TIME
@@ -43,13 +44,12 @@ def log(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
 
 
-def run_scenario(scenario_name: str, trials: int, seed: int, timeout: float,
+def run_scenario(scenario: Scenario, trials: int, seed: int, timeout: float,
                  log_dir: Path) -> list[Trial]:
     """All trials of one scenario on one stack; trials the stack could not run are ERROR."""
-    scenario = load_scenario(scenario_name)
     done: list[Trial] = []
     try:
-        with running_stack(scenario_name, log_dir, log, real_time_factor=0.0,
+        with running_stack(scenario, log_dir, log, real_time_factor=0.0,
                            disturbance_seed=seed) as client:
             for k in range(trials):
                 prefix = f'[{scenario.name} trial {k + 1}/{trials}]'
@@ -113,31 +113,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--trials', type=int, default=5, help='goals per scenario')
     parser.add_argument('--scenarios', default='s1,s2,s3,s4,s5,s6')
     parser.add_argument('--seed', type=int, default=0, help='seed of the sim disturbance')
-    parser.add_argument('--timeout', type=float, default=600.0,
-                        help='seconds per goal before it is cancelled (default: 600)')
+    parser.add_argument('--timeout', type=float, default=900.0,
+                        help='seconds per goal before it is cancelled; a backstop behind the '
+                             "executor's own goal_timeout_s (default: 900)")
     parser.add_argument('--csv', type=Path, default=Path('bench_results/stack.csv'))
     parser.add_argument('--logs', type=Path, default=Path('bench_results/stack_logs'),
                         help='node logs, one directory per scenario')
     args = parser.parse_args(argv)
-    scenarios = args.scenarios.split(',')
     try:
-        names = [load_scenario(s).name for s in scenarios]
+        scenarios = [load_scenario(name) for name in args.scenarios.split(',')]
     except ScenarioError as exc:
         parser.error(str(exc))
     interrupt_on_sigterm()
     trials: list[Trial] = []
     interrupted = False
     try:
-        for scenario, name in zip(scenarios, names):
+        for scenario in scenarios:
             trials += run_scenario(scenario, args.trials, args.seed, args.timeout,
-                                   args.logs / name)
+                                   args.logs / scenario.name)
     except KeyboardInterrupt:
         interrupted = True
         log('interrupted: reporting the trials done so far')
     write_csv(args.csv, trials)
     print(f'\n## Stack benchmark: {args.trials} trials per scenario, disturbance seed '
           f'{args.seed}, sim real_time_factor 0\n')
-    print(summary_table(trials, names))
+    print(summary_table(trials, [s.name for s in scenarios]))
     print('\nTask time = planning + execution (+ replanning) as the executor reports it; '
           'times, pokes and replans are over successful trials. Paper columns: PokeRRT mean '
           f'task time and mean pokes, SPEC §8. CSV: {args.csv}')

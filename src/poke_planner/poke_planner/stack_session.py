@@ -42,6 +42,7 @@ from poke_interfaces_py.names import (
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.scenario import Scenario
 from poke_interfaces_py.validation import ContractError
+from poke_planner.executor_node import PREEMPTED_REASON
 from poke_planner.stack_launcher import NodeSpec, Stack, find_install_dir
 
 Report = Callable[[str], None]
@@ -57,6 +58,9 @@ published right after discovery can miss a reader that has not matched it on its
 HEARTBEAT_S = 5.0
 POSE_SETTLE_S = 0.5
 """After a reset, time for every node to receive poses of the new run before the next goal."""
+RECORDER_SETTLE_S = 1.0
+"""Time the recorder gets, before it is stopped, for messages still on their way to it (the
+terminal status the client has just seen, say): once stopped it drops what it has not taken."""
 LOG_TAIL_LINES = 20
 TIMED_OUT = 'TIMEOUT'
 """`GoalOutcome.state` when no terminal executor state arrived in time."""
@@ -85,13 +89,16 @@ def params_file(package: str, name: str) -> Path:
                      'the workspace, or run from its top directory')
 
 
-def stack_nodes(scenario: str, real_time_factor: float, disturbance_seed: int | None = None,
+def stack_nodes(scenario: Scenario, real_time_factor: float,
+                disturbance_seed: int | None = None,
                 bag_dir: Path | None = None) -> list[NodeSpec]:
     """The nodes of one stack in start order: the recorder (if `bag_dir`) first.
 
-    `disturbance_seed` not None enables the sim bridge's disturbance with that seed.
+    Sim bridge and planner load the scenario's own file; the executor tests success against
+    the scenario's goal tolerance. `disturbance_seed` not None enables the sim bridge's
+    disturbance with that seed.
     """
-    sim_parameters: dict[str, object] = {'scenario': scenario,
+    sim_parameters: dict[str, object] = {'scenario': scenario.source,
                                          'real_time_factor': float(real_time_factor)}
     if disturbance_seed is not None:
         sim_parameters.update({'disturbance.enabled': True, 'disturbance.seed': disturbance_seed})
@@ -99,8 +106,9 @@ def stack_nodes(scenario: str, real_time_factor: float, disturbance_seed: int | 
         NodeSpec('poke_sim_bridge', 'sim_bridge_node',
                  [str(params_file('poke_sim_bridge', 'sim_bridge'))], sim_parameters),
         NodeSpec('poke_planner', 'planner_node', [str(params_file('poke_planner', 'planner'))],
-                 {'scenario': scenario}),
-        NodeSpec('poke_planner', 'executor_node', [str(params_file('poke_planner', 'executor'))]),
+                 {'scenario': scenario.source}),
+        NodeSpec('poke_planner', 'executor_node', [str(params_file('poke_planner', 'executor'))],
+                 {'goal_tolerance': float(scenario.goal.tolerance)}),
     ]
     if bag_dir is not None:
         nodes.insert(0, NodeSpec('poke_planner', RECORDER, parameters={'output': str(bag_dir)}))
@@ -109,7 +117,11 @@ def stack_nodes(scenario: str, real_time_factor: float, disturbance_seed: int | 
 
 @dataclass(frozen=True)
 class GoalOutcome:
-    """How one goal ended, from the executor's last status (times in s, error in m)."""
+    """How one goal ended, from the executor's last status (times in s, distances in m).
+
+    `position_error_m` is SPEC §5's: the last observed pose against the plan's prediction;
+    `goal_distance_m` is how far that pose is from the goal (NaN if the executor omits it).
+    """
 
     state: str
     reason: str
@@ -119,6 +131,7 @@ class GoalOutcome:
     execution_time_s: float = math.nan
     task_time_s: float = math.nan
     position_error_m: float = math.nan
+    goal_distance_m: float = math.nan
     wall_time_s: float = math.nan
 
     @classmethod
@@ -126,13 +139,13 @@ class GoalOutcome:
         """The outcome a status reports; task time is planning + execution if not given."""
         planning = float_value(status, 'planning_time_s')
         execution = float_value(status, 'execution_time_s')
-        task = (float_value(status, 'task_time_s') if 'task_time_s' in status.values
-                else planning + execution)
         return cls(state=status.message, reason=status.values.get('reason', ''),
                    pokes_executed=int_value(status, 'pokes_executed'),
                    replans=int_value(status, 'replans'), planning_time_s=planning,
-                   execution_time_s=execution, task_time_s=task,
+                   execution_time_s=execution,
+                   task_time_s=_optional_float(status, 'task_time_s', planning + execution),
                    position_error_m=float_value(status, 'position_error_m'),
+                   goal_distance_m=_optional_float(status, 'goal_distance_m', math.nan),
                    wall_time_s=wall_time_s)
 
     @property
@@ -140,12 +153,18 @@ class GoalOutcome:
         return self.state == ExecutorState.SUCCEEDED.value
 
     def text(self) -> str:
-        """One line: state, pokes, replans, times and final position error."""
+        """One line: state, pokes, replans, times and the final errors."""
         reason = f' ({self.reason})' if self.reason else ''
         return (f'{self.state}{reason}: {self.pokes_executed} pokes, {self.replans} replans; '
                 f'planning {self.planning_time_s:.2f} s, execution {self.execution_time_s:.2f} s, '
                 f'task {self.task_time_s:.2f} s; final position error '
-                f'{_metres(self.position_error_m)}')
+                f'{_metres(self.position_error_m)} from the plan, '
+                f'{_metres(self.goal_distance_m)} from the goal')
+
+
+def _optional_float(status: Status, key: str, default: float) -> float:
+    """values[key] as a float if the status has it (beyond SPEC §5's keys), else `default`."""
+    return float_value(status, key) if key in status.values else default
 
 
 def executor_state(status: Status) -> ExecutorState:
@@ -157,16 +176,26 @@ def executor_state(status: Status) -> ExecutorState:
                             f'{", ".join(s.value for s in ExecutorState)}') from None
 
 
+def _answers_goal(status: Status) -> bool:
+    """Whether a status that arrived after a goal was sent is about that goal: not IDLE, and
+    not the end of an earlier goal that the new one preempted."""
+    state = executor_state(status)
+    return state is not ExecutorState.IDLE and not (
+        state is ExecutorState.CANCELED and status.values.get('reason') == PREEMPTED_REASON)
+
+
 def _metres(value: float) -> str:
-    return 'unknown' if math.isnan(value) else f'{value:.3f} m'
+    return 'n/a' if math.isnan(value) else f'{value:.3f} m'
 
 
 def _progress_line(elapsed: float, status: Status) -> str:
-    values = status.values
-    line = (f'{elapsed:7.1f} s  {status.message:<10} pokes {values.get("pokes_executed", "?")}, '
-            f'replans {values.get("replans", "?")}, position error '
-            f'{_metres(float(values.get("position_error_m", "nan")))}')
-    return f'{line} — {values["reason"]}' if values.get('reason') else line
+    line = (f'{elapsed:7.1f} s  {status.message:<10} '
+            f'pokes {int_value(status, "pokes_executed")}, '
+            f'replans {int_value(status, "replans")}, '
+            f'position error {_metres(float_value(status, "position_error_m"))}, '
+            f'goal distance {_metres(_optional_float(status, "goal_distance_m", math.nan))}')
+    reason = status.values.get('reason')
+    return f'{line} — {reason}' if reason else line
 
 
 class StackClient:
@@ -258,8 +287,8 @@ class StackClient:
         """Send the scenario's goal and wait for a terminal state; cancel after `timeout` s.
 
         Progress goes to `report`: a line per executor status change, a heartbeat every
-        HEARTBEAT_S without one. Only statuses received after the goal was sent count, and
-        the first that is not IDLE acknowledges the goal.
+        HEARTBEAT_S without one. Only statuses received after the goal was sent count, from
+        the first that answers it (`_answers_goal`) on.
         """
         goal = PlanarPose(*scenario.goal.position, 0.0)
         msg = planar_pose_to_pose_stamped(goal, self._node.get_clock().now().to_msg(),
@@ -277,7 +306,7 @@ class StackClient:
             now = time.monotonic()
             for status in self.statuses[seen:]:
                 state = executor_state(status)
-                acknowledged = acknowledged or state is not ExecutorState.IDLE
+                acknowledged = acknowledged or _answers_goal(status)
                 if latest is None or (status.message, status.values) != (latest.message,
                                                                         latest.values):
                     report(_progress_line(now - start, status))
@@ -291,8 +320,8 @@ class StackClient:
                 report('no answer from the executor yet: goal sent again')
                 sent = last_line = now
             elif now - last_line >= HEARTBEAT_S:
-                state = latest.message if latest is not None else 'no status yet'
-                report(f'{now - start:7.1f} s  ... {state}')
+                current = latest.message if latest is not None else 'no status yet'
+                report(f'{now - start:7.1f} s  ... {current}')
                 last_line = now
         return self._cancel(start, timeout, latest, report)
 
@@ -341,7 +370,7 @@ def _signals_ignored() -> Iterator[None]:
 
 
 @contextmanager
-def running_stack(scenario: str, log_dir: Path, report: Report, *, real_time_factor: float,
+def running_stack(scenario: Scenario, log_dir: Path, report: Report, *, real_time_factor: float,
                   disturbance_seed: int | None = None,
                   bag_dir: Path | None = None) -> Iterator[StackClient]:
     """The stack of `scenario` (see `stack_nodes`), up and with a client, for a `with` block.
@@ -366,11 +395,13 @@ def running_stack(scenario: str, log_dir: Path, report: Report, *, real_time_fac
     finally:
         with _signals_ignored():
             if RECORDER in stack.processes:
+                time.sleep(RECORDER_SETTLE_S)
                 report('stopping the recorder')
                 code = stack.stop(RECORDER)
                 if code != 0:
                     report(f'{RECORDER} exited with code {code}: see {log_dir}/{RECORDER}.log')
             if client is not None:
                 client.close()
-            report('stopping the other nodes')
-            stack.stop_all()
+            if stack.processes:
+                report('stopping the other nodes')
+                stack.stop_all()

@@ -64,10 +64,12 @@ class PokeTree:
         """Count consecutive failed extensions of node `index`; retire it after `max_failures`.
 
         A node pressed against a wall, or whose every poke drops the object, would otherwise
-        be the nearest node for many samples and waste their simulations.
+        be the nearest node for many samples and waste their simulations. The root is the
+        only way out of a tight start (just past S5's divider, say): it gets four times the
+        tries.
         """
         self.failures[index] = 0 if succeeded else self.failures[index] + 1
-        if self.failures[index] >= max_failures:
+        if self.failures[index] >= max_failures * (4 if index == 0 else 1):
             self.active[index] = False
 
     def path_to(self, index: int) -> list[int]:

@@ -63,3 +63,16 @@ def _rotate(v: Vec2, yaw: float) -> Vec2:
 def _to_world(pose: PlanarPose, local: Vec2) -> Vec2:
     dx, dy = _rotate(local, pose.yaw)
     return (pose.x + dx, pose.y + dy)
+
+
+def reanchor(action: PokeAction, planned: PlanarPose, observed: PlanarPose) -> PokeAction:
+    """The same poke, relative to the object, when the object rests at `observed` instead of
+    `planned`: contact point, normal and striking point move rigidly with the object."""
+    def carry(point: Vec2) -> Vec2:
+        local = _rotate((point[0] - planned.x, point[1] - planned.y), -planned.yaw)
+        return _to_world(observed, local)
+
+    return PokeAction(contact_point=carry(action.contact_point),
+                      normal=_rotate(action.normal, observed.yaw - planned.yaw),
+                      striking_point=carry(action.striking_point),
+                      speed=action.speed, height=action.height)

@@ -137,3 +137,17 @@ def test_poke_outcome_does_not_depend_on_history_near_obstacles():
     for (pose, action), expected in zip(cases[::4], with_history[::4]):
         with PokeWorld(scenario) as fresh:
             assert PokeSimulator(fresh).simulate(pose, action).final_pose == expected
+
+
+def test_reanchored_poke_moves_rigidly_with_the_object():
+    import pytest
+    from poke_sim_bridge.contour import reanchor
+    planned = PlanarPose(0.5, 0.0, 0.0)
+    observed = PlanarPose(0.52, 0.01, math.pi / 2)
+    moved = reanchor(poke(MINUS_X_FACE, 0.5, offset=0.02), planned, observed)
+    expected = face_poke(observed, BOX_SIZE, MINUS_X_FACE, 0.5, D_EXTEND, HEIGHT, 0.02)
+    for got, want in ((moved.contact_point, expected.contact_point),
+                      (moved.normal, expected.normal),
+                      (moved.striking_point, expected.striking_point)):
+        assert got == pytest.approx(want, abs=1e-12)
+    assert moved.speed == 0.5

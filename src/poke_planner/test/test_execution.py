@@ -1,0 +1,145 @@
+"""The executor's decisions (poke_planner.execution), driven with a hand-made plan and clock."""
+import math
+
+import pytest
+
+from poke_interfaces_py.domain import ExecutorState, PlanarPose, PokeAction, PokePlan
+from poke_interfaces_py.scenario import GoalRegion
+from poke_sim_bridge.contour import reanchor
+from poke_planner.execution import ExecutionPolicy, ExecutionReport, GoalRun, TrackingError
+
+GOAL = GoalRegion((0.80, 0.10), 0.05)
+START = PlanarPose(0.40, -0.05, 0.0)
+MIDDLE = PlanarPose(0.60, 0.02, 0.2)
+END = PlanarPose(0.79, 0.09, 0.3)
+PLAN = PokePlan(
+    actions=tuple(PokeAction(contact_point=(x, 0.0), normal=(-1.0, 0.0),
+                             striking_point=(x - 0.03, 0.0), speed=0.5, height=0.025)
+                  for x in (0.355, 0.555)),
+    poses=(START, MIDDLE, END))
+
+
+def near(pose: PlanarPose, dx: float = 0.0, dyaw_deg: float = 0.0) -> PlanarPose:
+    return PlanarPose(pose.x + dx, pose.y, pose.yaw + math.radians(dyaw_deg))
+
+
+def executing(policy: ExecutionPolicy = ExecutionPolicy()) -> GoalRun:
+    """A run that planned from START for 2 s (t = 0..2) and is executing PLAN."""
+    run = GoalRun(GOAL, policy, now=0.0)
+    assert run.observe_start(START, now=0.5) is ExecutorState.PLANNING
+    assert run.plan_ready(PLAN, now=2.0) is ExecutorState.EXECUTING
+    return run
+
+
+def test_a_run_on_track_succeeds_with_its_counters_and_clocks():
+    run = executing()
+    assert run.next_action() == PLAN.actions[0]
+    assert run.poke_done(near(MIDDLE, dx=0.01), now=3.0) is ExecutorState.EXECUTING
+    # The object rests 1 cm beyond the planned pose: the next poke moves with it.
+    shifted = run.next_action()
+    assert shifted.contact_point[0] == pytest.approx(PLAN.actions[1].contact_point[0] + 0.01)
+    assert shifted.striking_point[0] == pytest.approx(PLAN.actions[1].striking_point[0] + 0.01)
+    assert shifted.normal == pytest.approx(PLAN.actions[1].normal)
+    assert shifted.speed == PLAN.actions[1].speed
+    assert run.error.position_m == pytest.approx(0.01)
+    assert run.poke_done(END, now=4.5) is ExecutorState.SUCCEEDED
+    report = run.report(now=9.0)  # time after the end counts nowhere
+    assert report.state is ExecutorState.SUCCEEDED
+    assert (report.pokes_executed, report.replans) == (2, 0)
+    assert report.planning_time_s == pytest.approx(2.0)
+    assert report.execution_time_s == pytest.approx(2.5)
+    assert report.task_time_s == pytest.approx(4.5)
+    assert report.goal_distance_m == pytest.approx(math.hypot(0.01, 0.01))
+    assert (report.goal_x, report.goal_y, report.goal_tolerance_m) == (0.80, 0.10, 0.05)
+    assert 'goal region after poke 2/2' in report.reason
+
+
+def test_the_goal_region_ends_the_run_mid_plan_even_off_track():
+    run = executing()
+    assert run.poke_done(PlanarPose(0.82, 0.12, 2.0), now=3.0) is ExecutorState.SUCCEEDED
+    assert run.pokes_executed == 1 and run.replans == 0
+
+
+def test_an_object_already_in_the_goal_region_needs_no_plan():
+    run = GoalRun(GOAL, ExecutionPolicy(), now=0.0)
+    assert run.observe_start(PlanarPose(0.81, 0.11, 1.0), now=0.25) is ExecutorState.SUCCEEDED
+    assert 'before any poke' in run.reason
+    assert run.report(now=1.0).planning_time_s == pytest.approx(0.25)
+
+
+@pytest.mark.parametrize('observed, what', [
+    (near(MIDDLE, dx=0.051), '0.051 m'),         # position just beyond 5 cm
+    (near(MIDDLE, dyaw_deg=10.5), '10.5°'),      # yaw just beyond 10°
+])
+def test_an_observation_beyond_either_limit_replans_from_it(observed, what):
+    run = executing()
+    assert run.poke_done(observed, now=3.0) is ExecutorState.REPLANNING
+    assert run.replans == 1 and run.pokes_executed == 1
+    assert what in run.reason and 'replanning from (' in run.reason
+    with pytest.raises(RuntimeError):
+        run.next_action()
+    assert run.plan_ready(PLAN, now=4.0) is ExecutorState.EXECUTING
+    # The new plan starts at its first poke, anchored to the pose it was replanned from.
+    assert run.next_action() == reanchor(PLAN.actions[0], PLAN.poses[0], observed)
+    report = run.report(now=4.0)
+    assert report.planning_time_s == pytest.approx(3.0)  # initial 2 s + replanning 1 s
+    assert report.execution_time_s == pytest.approx(1.0)
+
+
+def test_errors_within_the_limits_keep_executing():
+    run = executing()
+    assert run.poke_done(near(MIDDLE, dx=0.049, dyaw_deg=9.5), now=3.0) is \
+        ExecutorState.EXECUTING
+
+
+def test_a_plan_used_up_outside_the_goal_replans():
+    run = executing()
+    run.poke_done(MIDDLE, now=3.0)
+    outside = PlanarPose(0.765, 0.055, 0.3)  # 5.7 cm from the goal, 4.3 cm from END
+    assert run.poke_done(outside, now=4.0) is ExecutorState.REPLANNING
+    assert 'the plan ended 0.057 m from the goal' in run.reason
+
+
+def test_the_replan_limit_fails_the_run():
+    run = executing(ExecutionPolicy(max_replans=1))
+    assert run.poke_done(near(MIDDLE, dx=0.2), now=3.0) is ExecutorState.REPLANNING
+    run.plan_ready(PLAN, now=4.0)
+    assert run.poke_done(near(MIDDLE, dx=0.2), now=5.0) is ExecutorState.FAILED
+    assert run.replans == 1 and 'limit of 1 replans' in run.reason
+
+
+def test_finish_ends_a_run_once_and_only_as_failed_or_canceled():
+    run = executing()
+    assert run.finish(ExecutorState.CANCELED, 'preempted by a new goal', now=3.0) is \
+        ExecutorState.CANCELED
+    assert run.finish(ExecutorState.FAILED, 'later', now=4.0) is ExecutorState.CANCELED
+    assert run.reason == 'preempted by a new goal'
+    assert run.report(now=5.0).execution_time_s == pytest.approx(1.0)
+    with pytest.raises(ValueError):
+        executing().finish(ExecutorState.SUCCEEDED, 'no', now=3.0)
+
+
+def test_misuse_is_refused():
+    run = GoalRun(GOAL, ExecutionPolicy(), now=0.0)
+    with pytest.raises(RuntimeError):
+        run.poke_done(START, now=1.0)
+    with pytest.raises(ValueError, match='at least one poke'):
+        run.plan_ready(PokePlan(actions=(), poses=(START,)), now=1.0)
+
+
+@pytest.mark.parametrize('kwargs', [{'replan_position_m': 0.0}, {'replan_yaw_rad': math.nan},
+                                    {'max_replans': -1}])
+def test_policy_rejects_unusable_limits(kwargs):
+    with pytest.raises(ValueError):
+        ExecutionPolicy(**kwargs)
+
+
+def test_defaults_are_the_journal_thresholds_and_an_idle_report():
+    policy = ExecutionPolicy()
+    assert policy.replan_position_m == 0.05
+    assert math.degrees(policy.replan_yaw_rad) == pytest.approx(10.0)
+    idle = ExecutionReport()
+    assert idle.state is ExecutorState.IDLE and math.isnan(idle.position_error_m)
+    assert math.isnan(TrackingError().yaw_rad)
+    assert TrackingError.between(PlanarPose(0, 0, 3.1), PlanarPose(0, 0, -3.1)).yaw_rad == \
+        pytest.approx(2 * math.pi - 6.2)

@@ -1,0 +1,196 @@
+"""The whole stack as a user runs it: goals in, the object at the goal, statuses and bags out.
+
+sim_bridge_node, planner_node and executor_node run as installed executables with the
+config/ parameter files (see conftest.py: the `stack` and `start_stack` fixtures are
+`StackHarness` objects). Most tests share one s1 stack and start from
+the scenario start (`reset_sim`); s5 and the disturbed run have stacks of their own.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import fields
+from pathlib import Path
+
+import pytest
+import yaml
+from geometry_msgs.msg import Quaternion
+from rosbags.highlevel import AnyReader
+
+from poke_interfaces_py.conversions import (
+    diagnostic_to_status, float_value, int_value, path_to_poses, poke_sequence_to_actions,
+    pose_stamped_to_planar_pose, stamp_to_ns,
+)
+from poke_interfaces_py.domain import ExecutorState, PlanarPose, Status
+from poke_interfaces_py.names import (
+    EXECUTOR_STATUS_KEYS, EXECUTOR_STATUS_TOPIC, GOAL_TOPIC, OBJECT_POSE_TOPIC,
+    PLANNER_PATH_TOPIC, PLANNER_POKE_SEQUENCE_TOPIC,
+)
+from poke_planner.bag_writer import TYPESTORE
+from poke_planner.executor_node import CANCELED_REASON, PREEMPTED_REASON, ExecutorParameters
+from poke_planner.stack_launcher import NodeSpec, Stack, wait_for
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
+
+RUN_TIMEOUT_S = 90.0
+"""One s1 goal: a plan within the 60 s test budget, then a few pokes at full speed."""
+PLANNING_TIMEOUT_S = 30.0
+DRIVER_TIMEOUT_S = 3.0
+"""The executor's driver_timeout_s in the test stacks (conftest.node_specs)."""
+
+
+def in_goal_region(harness, pose: PlanarPose, tolerance: float) -> bool:
+    gx, gy = harness.scenario.goal.position
+    return math.hypot(pose.x - gx, pose.y - gy) <= tolerance
+
+
+def assert_succeeded(harness, status: Status, tolerance: float) -> None:
+    """SUCCEEDED, and the tracked object pose, a moment later, is in the goal region."""
+    assert status.message == ExecutorState.SUCCEEDED.value, \
+        f"{status.message}: {status.values['reason']}\n{harness.logs()}"
+    assert int_value(status, 'pokes_executed') >= 1
+    harness.let_subscribers_catch_up()
+    assert in_goal_region(harness, harness.pose, tolerance), harness.pose
+
+
+def run_scenario_goal(harness, timeout: float = RUN_TIMEOUT_S) -> Status:
+    """From the scenario start, the scenario's goal; its terminal status."""
+    harness.reset_sim()
+    harness.publish_scenario_goal()
+    return harness.wait_for_terminal_status(timeout)
+
+
+# --- the s1 stack shared by the tests below -----------------------------------------------
+
+def test_the_object_reaches_the_goal_in_s1(stack):
+    status = run_scenario_goal(stack)
+    assert_succeeded(stack, status, stack.scenario.goal.tolerance)
+    assert list(status.values)[:len(EXECUTOR_STATUS_KEYS)] == list(EXECUTOR_STATUS_KEYS)
+    assert float_value(status, 'task_time_s') == pytest.approx(
+        float_value(status, 'planning_time_s') + float_value(status, 'execution_time_s'))
+    assert float_value(status, 'goal_distance_m') <= stack.scenario.goal.tolerance
+    states = [s.message for s in stack.statuses]
+    assert states.index('PLANNING') < states.index('EXECUTING') < states.index('SUCCEEDED')
+
+
+@pytest.mark.parametrize('goal, expected', [
+    ({'x': math.nan, 'y': 0.1}, 'invalid goal: position contains NaN or inf'),
+    ({'x': 0.8, 'y': math.inf}, 'invalid goal: position contains NaN or inf'),
+    ({'x': 0.8, 'y': 0.1, 'frame': 'map'}, "invalid goal: frame_id 'map' is not 'world'"),
+    ({'x': 0.8, 'y': 0.1, 'orientation': Quaternion(w=2.0)}, 'not normalised'),
+    ({'x': 2.0, 'y': 0.0}, 'off the table'),
+], ids=['nan', 'inf', 'frame', 'quaternion', 'off-table'])
+def test_a_bad_goal_fails_with_a_reason_and_the_next_goal_succeeds(stack, goal, expected):
+    stack.reset_sim()
+    stack.publish_goal(**goal)
+    status = stack.wait_for_terminal_status(PLANNING_TIMEOUT_S)
+    assert status.message == ExecutorState.FAILED.value
+    assert expected in status.values['reason']
+    assert_succeeded(stack, run_scenario_goal(stack), stack.scenario.goal.tolerance)
+
+
+def test_a_new_goal_preempts_the_current_one(stack):
+    stack.reset_sim()
+    first = stack.publish_scenario_goal()
+    first_xy = (first.pose.position.x, first.pose.position.y)
+    stack.wait_for_state(ExecutorState.PLANNING, PLANNING_TIMEOUT_S)
+    second_xy = (0.70, 0.0)
+    stack.publish_goal(*second_xy)
+    preempted = stack.wait_for_terminal_status(PLANNING_TIMEOUT_S, goal=first_xy)
+    assert (preempted.message, preempted.values['reason']) == ('CANCELED', PREEMPTED_REASON)
+    status = stack.wait_for_terminal_status(RUN_TIMEOUT_S)
+    assert status.message == ExecutorState.SUCCEEDED.value, status.values['reason']
+    assert stack.wait_for_state(ExecutorState.PLANNING, 0.0)  # the second goal ran
+    stack.let_subscribers_catch_up()
+    assert math.dist((stack.pose.x, stack.pose.y), second_xy) <= stack.scenario.goal.tolerance
+
+
+def test_cancel_stops_a_run(stack):
+    stack.reset_sim()
+    stack.publish_scenario_goal()
+    stack.wait_for_state(ExecutorState.PLANNING, PLANNING_TIMEOUT_S)
+    assert stack.cancel().success
+    status = stack.wait_for_terminal_status(PLANNING_TIMEOUT_S)
+    assert (status.message, status.values['reason']) == ('CANCELED', CANCELED_REASON)
+    response = stack.cancel()
+    assert not response.success and 'no goal' in response.message
+
+
+def test_a_recorded_run_holds_goal_poses_plan_pokes_and_statuses(stack, tmp_path):
+    bag_dir = tmp_path / 'bag'
+    stack.start_recorder(bag_dir)
+    status = run_scenario_goal(stack)
+    assert_succeeded(stack, status, stack.scenario.goal.tolerance)
+    assert stack.stop_recorder() == 0
+
+    found: dict[str, list] = {}
+    with AnyReader([bag_dir], default_typestore=TYPESTORE) as reader:
+        for connection, _, raw in reader.messages():
+            found.setdefault(connection.topic, []).append(
+                TYPESTORE.deserialize_cdr(raw, connection.msgtype))
+    goal = pose_stamped_to_planar_pose(found[GOAL_TOPIC][-1])
+    assert (goal.x, goal.y) == stack.scenario.goal.position
+    assert len(found[OBJECT_POSE_TOPIC]) > 10
+    path, sequence = found[PLANNER_PATH_TOPIC][-1], found[PLANNER_POKE_SEQUENCE_TOPIC][-1]
+    assert stamp_to_ns(path.header.stamp) == stamp_to_ns(sequence.header.stamp)
+    assert len(path_to_poses(path)) == len(poke_sequence_to_actions(sequence)) + 1
+    states = [diagnostic_to_status(m).message for m in found[EXECUTOR_STATUS_TOPIC]]
+    assert {'PLANNING', 'EXECUTING'} <= set(states) and states[-1] == 'SUCCEEDED'
+
+
+def test_killing_the_sim_bridge_mid_run_fails_the_goal(stack):
+    stack.reset_sim()
+    stack.publish_scenario_goal()
+    stack.wait_for_state(ExecutorState.PLANNING, PLANNING_TIMEOUT_S)
+    killed = time.monotonic()
+    stack.stack.kill('sim_bridge_node')
+    try:
+        status = stack.wait_for_terminal_status(DRIVER_TIMEOUT_S + 5.0)
+        assert status.message == ExecutorState.FAILED.value
+        assert 'sim bridge' in status.values['reason']
+        assert time.monotonic() - killed < DRIVER_TIMEOUT_S + 3.0
+    finally:
+        stack.restart('sim_bridge_node')
+    assert_succeeded(stack, run_scenario_goal(stack), stack.scenario.goal.tolerance)
+
+
+# --- stacks of their own ------------------------------------------------------------------
+
+def test_the_object_reaches_the_goal_through_the_tunnel_in_s5(start_stack):
+    """Planner seed 3: its plans, and the replans the tunnel poke causes, take seconds on
+    two cores (with seed 0 one replan takes about a minute)."""
+    harness = start_stack(scenario='s5', planner={'time_budget_s': 120.0, 'seed': 3})
+    status = run_scenario_goal(harness, timeout=240.0)
+    assert_succeeded(harness, status, harness.scenario.goal.tolerance)
+
+
+def test_a_disturbed_run_replans_and_still_succeeds(start_stack):
+    """Friction and mass the planner does not know (seed 4: friction 0.265 instead of 0.3,
+    mass 0.113 kg instead of 0.087 kg) push the object off its plan. Tracking noise is off,
+    so the run, and its replan, is the same every time."""
+    harness = start_stack(sim={
+        'disturbance.enabled': True, 'disturbance.seed': 4, 'disturbance.friction_sigma': 0.3,
+        'disturbance.mass_sigma': 0.3, 'disturbance.pose_noise_m': 0.0,
+        'disturbance.pose_noise_rad': 0.0})
+    status = run_scenario_goal(harness)
+    assert_succeeded(harness, status, harness.scenario.goal.tolerance)
+    assert int_value(status, 'replans') >= 1
+    assert harness.wait_for_state(ExecutorState.REPLANNING, 0.0)
+
+
+# --- configuration ------------------------------------------------------------------------
+
+def test_the_config_file_documents_the_node_defaults():
+    config = yaml.safe_load((CONFIG_DIR / 'executor.yaml').read_text())
+    documented = config['executor_node']['ros__parameters']
+    assert documented == {f.name: f.default for f in fields(ExecutorParameters)}
+
+
+def test_an_invalid_parameter_stops_the_node_with_its_name(tmp_path):
+    with Stack(tmp_path) as stack:
+        process = stack.start(NodeSpec('poke_planner', 'executor_node',
+                                       [str(CONFIG_DIR / 'executor.yaml')],
+                                       {'replan_position_m': -1.0}))
+        assert wait_for(lambda: process.poll() is not None, timeout=30.0)
+        assert process.returncode == 1
+        assert 'replan_position_m' in stack.log_text('executor_node')
