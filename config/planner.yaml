@@ -54,6 +54,10 @@ planner_node:
     # Speeds tried per kept contact point; the first is the fastest feasible one, the others
     # are drawn uniformly below it. 3: a long, a medium and a short poke from each point.
     speeds_per_point: 3
+    # Planned strikes stay this fraction below the fastest feasible speed (0.05 = 5 %): the
+    # executor re-anchors each poke to where the object really rests, a centimetre or two off
+    # the plan, and a strike planned at the limit would then exceed it and be refused.
+    speed_margin: 0.05
     # Reach of robot 1 (m) from its base; starts farther away are refused as INVALID_START.
     # 0.85 m: the Franka Panda's reach.
     arm_reach: 0.85

@@ -9,8 +9,9 @@ outside the contour.
 Speeds: joint speeds grow linearly with the end-effector speed, so the simulator tells the
 fastest feasible speed v_max of each point at once; `speeds_per_point` speeds are drawn in
 [speed_min, min(speed_max, v_max)] (the same distribution as rejection sampling in
-[speed_min, speed_max], without wasted samples), and the first one is v_max itself, the
-longest poke available there.
+[speed_min, speed_max], without wasted samples), and the first one is the fastest with a
+`speed_margin` below v_max: the longest poke available there that still executes when the
+object rests a little off the planned pose (the executor re-anchors pokes to it).
 """
 from __future__ import annotations
 
@@ -53,7 +54,7 @@ def candidate_contacts(pose: PlanarPose, target: PlanarPose, size: tuple[float, 
 
 def sample_speeds(max_speed: float, settings: PlannerSettings, rng: np.random.Generator) -> list[float]:
     """Speeds for one contact point whose fastest feasible speed is `max_speed` (may be none)."""
-    top = min(settings.speed_max, 0.999 * max_speed)
+    top = min(settings.speed_max, (1.0 - settings.speed_margin) * max_speed)
     if top < settings.speed_min:
         return []
     return [top, *(float(v) for v in rng.uniform(settings.speed_min, top,

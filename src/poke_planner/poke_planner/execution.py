@@ -150,13 +150,23 @@ class GoalRun:
         else:
             return self._enter(ExecutorState.EXECUTING, now,
                                f'{label} done, {_error_text(self.error)} from the plan')
+        return self._replan(why, now)
+
+    def poke_refused(self, reason: str, now: float) -> ExecutorState:
+        """The arm cannot carry out `next_action` from where the object really rests (out of
+        reach, joint limits): nothing moved, so plan again from the same pose."""
+        self._require(ExecutorState.EXECUTING)
+        return self._replan(f'the arm refused poke {self._next_poke + 1}: {reason}', now)
+
+    def _replan(self, why: str, now: float) -> ExecutorState:
+        """REPLANNING from the observed pose, or FAILED once `max_replans` is used up."""
         if self.replans == self.policy.max_replans:
             return self._enter(ExecutorState.FAILED, now,
                                f'{why}, and the limit of {self.policy.max_replans} replans '
                                'is reached')
         self.replans += 1
         return self._enter(ExecutorState.REPLANNING, now,
-                           f'{why}: replanning from {_pose_text(observed)}')
+                           f'{why}: replanning from {_pose_text(self.observed)}')
 
     def finish(self, state: ExecutorState, reason: str, now: float) -> ExecutorState:
         """End the goal as FAILED or CANCELED with `reason` (a no-op once it has ended)."""

@@ -150,6 +150,10 @@ class ExecutorParameters:
                                self.max_replans)
 
 
+class _PokeRefused(Exception):
+    """The arm driver cannot carry out a poke from where the object rests (not 'busy')."""
+
+
 class _GoalEnded(Exception):
     """Ends the goal in progress as FAILED or CANCELED, with a reason."""
 
@@ -359,7 +363,10 @@ class ExecutorNode(Node):
             self._report(run)
             while not state.is_terminal:
                 if state is ExecutorState.EXECUTING:
-                    state = run.poke_done(self._poke(ticket, run), time.monotonic())
+                    try:
+                        state = run.poke_done(self._poke(ticket, run), time.monotonic())
+                    except _PokeRefused as refusal:
+                        state = run.poke_refused(str(refusal), time.monotonic())
                 else:
                     state = run.plan_ready(self._request_plan(ticket, run.observed),
                                            time.monotonic())
@@ -467,6 +474,8 @@ class ExecutorNode(Node):
         status = self._await_strike_end(ticket, strike)
         reason = status.values.get('reason', '')
         state = strike_state_of(status)
+        if state is StrikeState.REFUSED and not reason.startswith('busy'):
+            raise _PokeRefused(reason)
         if state is not StrikeState.DONE:
             verb = 'refused' if state is StrikeState.REFUSED else 'failed'
             raise _GoalEnded(ExecutorState.FAILED, f'the arm driver {verb} {label}: {reason}')

@@ -33,6 +33,10 @@ class PlannerSettings:
         'distance of the striking point outside the contour along the outward normal (m)')
     speed_min: float = _setting(0.3, 'slowest end-effector strike speed (m/s)')
     speed_max: float = _setting(1.0, 'fastest end-effector strike speed (m/s)')
+    speed_margin: float = _setting(
+        0.05,
+        'fraction below the fastest feasible speed that planned strikes keep, so a poke '
+        're-anchored to a slightly different resting pose stays within the joint limits')
     speeds_per_point: int = _setting(
         3,
         'strike speeds tried per kept contact point (the first is the fastest feasible one)')

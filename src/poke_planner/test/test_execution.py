@@ -143,3 +143,14 @@ def test_defaults_are_the_journal_thresholds_and_an_idle_report():
     assert math.isnan(TrackingError().yaw_rad)
     assert TrackingError.between(PlanarPose(0, 0, 3.1), PlanarPose(0, 0, -3.1)).yaw_rad == \
         pytest.approx(2 * math.pi - 6.2)
+
+
+def test_a_refused_poke_replans_from_the_same_pose_until_the_limit():
+    run = executing(ExecutionPolicy(max_replans=1))
+    assert run.poke_refused('unreachable: striking point is out of reach', now=2.5) \
+        is ExecutorState.REPLANNING
+    assert run.replans == 1 and run.pokes_executed == 0
+    assert 'refused poke 1' in run.reason and 'replanning from (' in run.reason
+    assert run.plan_ready(PLAN, now=3.0) is ExecutorState.EXECUTING
+    assert run.poke_refused('joint velocity limits exceeded', now=3.5) is ExecutorState.FAILED
+    assert 'limit of 1 replans' in run.reason

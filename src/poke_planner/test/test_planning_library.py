@@ -52,7 +52,7 @@ def test_speeds_stay_within_the_feasible_range_and_include_the_fastest():
     settings = PlannerSettings(speeds_per_point=5)
     speeds = sample_speeds(0.62, settings, np.random.default_rng(0))
     assert len(speeds) == 5
-    assert speeds[0] == pytest.approx(0.62 * 0.999)
+    assert speeds[0] == pytest.approx(0.62 * (1 - settings.speed_margin))
     assert all(settings.speed_min <= v <= 0.62 for v in speeds)
     assert sample_speeds(0.2, settings, np.random.default_rng(0)) == []
     assert max(sample_speeds(3.0, settings, np.random.default_rng(0))) == settings.speed_max

@@ -67,6 +67,20 @@ class PokeOutcome:
             self.off_table or self.arm_collision or self.object_collision or self.tipped)
 
     @property
+    def fault(self) -> str | None:
+        """Why executing this poke must stop the task (object lost, arm hit something), if so.
+
+        Unlike `ok`, an object that merely grazed an obstacle and came to rest is no fault:
+        the executor replans from where it rests.
+        """
+        if self.infeasible_reason is not None:
+            return self.infeasible_reason
+        faults = [(self.off_table, 'the object left the table'),
+                  (self.arm_collision, 'the arm touched an obstacle or the table'),
+                  (self.tipped, 'the object tipped over')]
+        return '; '.join(text for flag, text in faults if flag) or None
+
+    @property
     def reason(self) -> str:
         """One sentence on why the poke is not usable ('' when it is)."""
         if self.infeasible_reason is not None:
@@ -199,19 +213,21 @@ class PokeSimulator:
         sim_time = self._move_joints(configs.strike, sim_time, on_step)
         notify('STRIKING')
         flags = {'arm_collision': False, 'object_collision': False}
-        sim_time += self._strike(action, flags, on_step)
+        sim_time += self._strike(action, flags, on_step, stop_at_object_contact=False)
         notify('RETRACTING')
         sim_time = self._move_joints(q_lift, sim_time, on_step)
         sim_time = self._move_joints(STOW_CONFIGURATION, sim_time, on_step)
-        off_table, tipped = False, False
-        if not any(flags.values()):
-            sim_time, off_table, tipped = self._slide(sim_time, flags, on_step)
+        # The real object keeps sliding whatever it touched: follow it until it rests.
+        sim_time, off_table, tipped = self._slide(sim_time, flags, on_step,
+                                                  stop_at_object_contact=False)
         return PokeOutcome(final_pose=world.object_pose(), sim_time=sim_time, off_table=off_table,
                            tipped=tipped, joint_speed_ratio=configs.joint_speed_ratio, **flags)
 
     # --- phases ----------------------------------------------------------------------------
-    def _strike(self, action: PokeAction, flags: dict[str, bool],
-                on_step: StepHook | None) -> float:
+    def _strike(self, action: PokeAction, flags: dict[str, bool], on_step: StepHook | None,
+                stop_at_object_contact: bool = True) -> float:
+        """Joint-velocity strike to just past the contact point. An arm collision always stops
+        it; an object touching an obstacle stops a rollout (the poke is rejected anyway)."""
         world, arm = self.world, self.world.arm
         direction = np.array([*action.direction, 0.0])
         contact = np.array([*action.contact_point, action.height])
@@ -233,13 +249,14 @@ class PokeSimulator:
                 flags['arm_collision'] = True
             if world.touching(world.object, self._object_obstacles):
                 flags['object_collision'] = True
-            if any(flags.values()):
+            if flags['arm_collision'] or (stop_at_object_contact and flags['object_collision']):
                 break
         arm.command_velocities(np.zeros(len(ARM_JOINTS)))
         return sim_time
 
-    def _slide(self, sim_time: float, flags: dict[str, bool],
-               on_step: StepHook | None) -> tuple[float, bool, bool]:
+    def _slide(self, sim_time: float, flags: dict[str, bool], on_step: StepHook | None,
+               stop_at_object_contact: bool = True) -> tuple[float, bool, bool]:
+        """Step until the object rests; (sim time, left the table, tipped over)."""
         world, s = self.world, self.settings
         table = world.scenario.table
         end = sim_time + s.max_slide_time
@@ -255,7 +272,8 @@ class PokeSimulator:
                 return sim_time, False, True
             if world.touching(world.object, self._object_obstacles):
                 flags['object_collision'] = True
-                break
+                if stop_at_object_contact:
+                    break
             linear, yaw_rate = world.object_speed()
             if linear < s.rest_linear_speed and yaw_rate < s.rest_yaw_rate:
                 break

@@ -274,17 +274,19 @@ class SimBridgeNode(Node):
                         error: str | None) -> None:
         """The terminal status: REFUSED if infeasible, FAILED on a fault, else DONE.
 
-        The final pose is reported as the tracker sees it (noisy when disturbed).
+        An object that touched an obstacle but came to rest on the table is DONE (with the
+        touch as the reason): the executor decides from its resting pose. The final pose is
+        reported as the tracker sees it (noisy when disturbed).
         """
         if outcome.infeasible_reason is not None:
             self._refuse(strike_id, refusal_reason(outcome.infeasible_reason))
             return
         final_pose = None if outcome.final_pose is None else \
             noisy_pose(outcome.final_pose, self._disturbance, self._pose_rng)
-        if error is not None or not outcome.ok:
-            state, reason = StrikeState.FAILED, error or outcome.reason
+        if error is not None or outcome.fault is not None:
+            state, reason = StrikeState.FAILED, error or outcome.fault
         else:
-            state, reason = StrikeState.DONE, ''
+            state, reason = StrikeState.DONE, outcome.reason
         self.get_logger().info(f'strike {strike_id} {state.value}'
                                + (f': {reason}' if reason else ''))
         self._report(strike_id, state, reason, final_pose)
