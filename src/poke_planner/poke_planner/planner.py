@@ -19,6 +19,9 @@ from poke_planner.settings import PlannerSettings
 from poke_planner.validity import PoseValidity
 
 
+START_CONTACT_TOLERANCE = 0.01  # m of footprint overlap accepted at the start (contact)
+
+
 class Planner(abc.ABC):
     """Base class: validates the problem, runs `_solve`, fills in the planning time."""
 
@@ -31,6 +34,9 @@ class Planner(abc.ABC):
         self._own_propagator = propagator is None
         self.propagator = SimPropagator(scenario) if propagator is None else propagator
         self.validity = PoseValidity(scenario, settings.obstacle_clearance)
+        # A start is where the object really rests: it may touch an obstacle it grazed, so
+        # only overlaps deeper than the contact tolerance make it invalid.
+        self.start_validity = PoseValidity(scenario, -START_CONTACT_TOLERANCE)
 
     def close(self) -> None:
         if self._own_propagator:
@@ -57,7 +63,7 @@ class Planner(abc.ABC):
     def check_problem(self, problem: PlanningProblem) -> tuple[PlanResult, str] | None:
         """(INVALID_START or INVALID_GOAL, reason) if the problem cannot be planned, else None."""
         start, goal = problem.start, problem.goal
-        problem_text = self.validity.problem(start)
+        problem_text = self.start_validity.problem(start)
         if problem_text is not None:
             return PlanResult.INVALID_START, f'start is invalid: {problem_text}'
         base = self.scenario.poking_robot.base

@@ -162,3 +162,18 @@ def test_pokerrt_star_never_returns_more_pokes_than_its_pokerrt_tree():
             assert result.plan.num_pokes <= result.stats.initial_pokes
     finally:
         planner.close()
+
+
+def test_a_start_touching_an_obstacle_is_accepted_but_not_one_inside_it():
+    scenario = load_scenario('s2')
+    planner = make_planner('pokerrt', scenario)
+    try:
+        box = scenario.obstacles[0]
+        half = scenario.object.size[0] / 2.0
+        touching = PlanarPose(box.center[0] - box.size[0] / 2.0 - half + 0.002, box.center[1], 0.0)
+        inside = PlanarPose(box.center[0] - box.size[0] / 2.0 - half + 0.03, box.center[1], 0.0)
+        assert planner.check_problem(PlanningProblem(scenario, touching, scenario.goal)) is None
+        status, reason = planner.check_problem(PlanningProblem(scenario, inside, scenario.goal))
+        assert status is PlanResult.INVALID_START and 'overlaps obstacle' in reason
+    finally:
+        planner.close()
