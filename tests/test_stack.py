@@ -157,9 +157,9 @@ def test_killing_the_sim_bridge_mid_run_fails_the_goal(stack):
 # --- stacks of their own ------------------------------------------------------------------
 
 def test_the_object_reaches_the_goal_through_the_tunnel_in_s5(start_stack):
-    """Planner seed 3: its plans, and the replans the tunnel poke causes, take seconds on
-    two cores (with seed 0 one replan takes about a minute)."""
-    harness = start_stack(scenario='s5', planner={'time_budget_s': 120.0, 'seed': 3})
+    """Planner seed 0: its first plan takes seconds on two cores (measured 2.6 s; seeds 3 and
+    6 time out at 30 s), and the replans the tunnel poke causes are bounded by the budget."""
+    harness = start_stack(scenario='s5', planner={'time_budget_s': 120.0, 'seed': 0})
     status = run_scenario_goal(harness, timeout=240.0)
     assert_succeeded(harness, status, harness.scenario.goal.tolerance)
 

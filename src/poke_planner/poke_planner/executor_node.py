@@ -392,7 +392,10 @@ class ExecutorNode(Node):
         strike = self._strike
         if strike is not None and strike.terminal is None:
             self._await_strike_end(ticket, strike)
-        return self._pose_after(ticket, time.monotonic())
+        # Stamped after now: a pose published before (say) a reset of the world, but
+        # delivered late, must not be planned from.
+        return self._pose_after(ticket, time.monotonic(),
+                                published_after_ns=self.get_clock().now().nanoseconds)
 
     def _request_plan(self, ticket: _Ticket, start: PlanarPose) -> PokePlan:
         """A plan from `start` to the goal, or _GoalEnded with the planner's reason."""
@@ -495,10 +498,19 @@ class ExecutorNode(Node):
                           f'the arm driver did not finish strike {strike.strike_id} within '
                           f'{limit:g} s')
 
-    def _pose_after(self, ticket: _Ticket, after: float) -> PlanarPose:
-        """The first object pose received at or after monotonic time `after`."""
+    def _pose_after(self, ticket: _Ticket, after: float,
+                    published_after_ns: int = 0) -> PlanarPose:
+        """The first object pose received at or after monotonic time `after` (and stamped
+        at or after `published_after_ns`)."""
         limit = self.parameters.driver_timeout_s
-        msg = self._wait(ticket, lambda: self._pose if self._pose_time >= after else None,
+
+        def fresh() -> PoseStamped | None:
+            if self._pose is None or self._pose_time < after:
+                return None
+            return self._pose if stamp_to_ns(self._pose.header.stamp) >= published_after_ns \
+                else None
+
+        msg = self._wait(ticket, fresh,
                          max(after, time.monotonic()) + limit,
                          f'no object pose on {OBJECT_POSE_TOPIC} for {limit:g} s: the arm '
                          'driver (sim bridge) is not publishing')
