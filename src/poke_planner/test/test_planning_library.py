@@ -126,29 +126,20 @@ def test_invalid_starts_are_refused_with_a_reason(s1_planner, start, reason):
     assert reason in result.reason
 
 
-def test_goal_inside_an_obstacle_is_refused():
-    scenario = load_scenario('s2')
+@pytest.mark.parametrize('scenario_name, goal_position, reason', [
+    ('s2', lambda scenario: scenario.obstacles[0].center, 'cannot rest at the goal'),
+    ('s6', lambda scenario: (1.50, 0.0), 'farther than any poke'),
+])
+def test_invalid_goals_are_refused_with_a_reason(scenario_name, goal_position, reason):
+    scenario = load_scenario(scenario_name)
     planner = make_planner('pokerrt', scenario)
     try:
-        box = scenario.obstacles[0]
-        goal = type(scenario.goal)(box.center, 0.05)
+        goal = type(scenario.goal)(goal_position(scenario), 0.05)
         result = planner.solve(PlanningProblem(scenario, scenario.object.start, goal))
     finally:
         planner.close()
     assert result.status is PlanResult.INVALID_GOAL
-    assert 'cannot rest at the goal' in result.reason
-
-
-def test_goal_beyond_any_poke_is_refused():
-    scenario = load_scenario('s6')
-    planner = make_planner('pokerrt', scenario)
-    try:
-        goal = type(scenario.goal)((1.50, 0.0), 0.05)
-        result = planner.solve(PlanningProblem(scenario, scenario.object.start, goal))
-    finally:
-        planner.close()
-    assert result.status is PlanResult.INVALID_GOAL
-    assert 'farther than any poke' in result.reason
+    assert reason in result.reason
 
 
 def test_pokerrt_star_never_returns_more_pokes_than_its_pokerrt_tree():
