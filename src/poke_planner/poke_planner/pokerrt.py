@@ -91,7 +91,6 @@ class PokeRRT(Planner):
                 best = (d, pose, action)
         if best is None:
             return None
-        stats.num_nodes = len(tree) + 1
         return tree.add(best[1], near, best[2])
 
     def result(self, tree: PokeTree, goal_nodes: list[int], termination: Termination,

@@ -21,9 +21,12 @@ from __future__ import annotations
 import numpy as np
 
 from poke_interfaces_py.domain import PlanarPose, PokeAction
+from poke_interfaces_py.scenario import Scenario
 from poke_planner.poke_dataset import PokeDataset, load_or_generate
 from poke_planner.pokerrt import PokeRRT
 from poke_planner.problem import PlanningProblem, PlanningResult, PlanningStats, Termination
+from poke_planner.propagator import Propagator
+from poke_planner.settings import PlannerSettings
 from poke_planner.tree import PokeTree
 from poke_sim_bridge.contour import contour_point, make_poke
 
@@ -31,8 +34,9 @@ from poke_sim_bridge.contour import contour_point, make_poke
 class PokeRRTStar(PokeRRT):
     name = 'pokerrt_star'
 
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
+    def __init__(self, scenario: Scenario, settings: PlannerSettings = PlannerSettings(),
+                 propagator: Propagator | None = None) -> None:
+        super().__init__(scenario, settings, propagator)
         self._dataset: PokeDataset | None = None
 
     @property
