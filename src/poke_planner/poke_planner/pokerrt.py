@@ -1,6 +1,8 @@
 """PokeRRT (SPEC §6): a kinodynamic RRT over resting object poses with a simulator in the loop."""
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from poke_interfaces_py.domain import PlanarPose, PlanResult, PokeAction
@@ -38,7 +40,9 @@ class PokeRRT(Planner):
             if near is None:
                 break
             actions = self.candidate_actions(tree.nodes[near].pose, target, rng)
-            new = self.extend(tree, near, actions, target, is_goal, problem, termination, stats)
+            weight = 0.0 if is_goal else self.settings.yaw_weight
+            new = self.extend(tree, near, actions, lambda pose: distance(pose, target, weight),
+                              problem, termination, stats)
             tree.record_extension(near, new is not None, self.settings.max_extension_failures)
             if new is not None and problem.goal.contains(tree.nodes[new].pose):
                 goal_nodes.append(new)
@@ -65,12 +69,12 @@ class PokeRRT(Planner):
         return ConfigurationSampler(self.scenario.table, problem.goal, self.settings.goal_bias,
                                     self.settings.sample_margin, rng)
 
-    def extend(self, tree: PokeTree, near: int, actions: list[PokeAction], target: PlanarPose,
-               is_goal: bool, problem: PlanningProblem, termination: Termination,
-               stats: PlanningStats) -> int | None:
-        """Simulate `actions` from node `near`; add the valid result closest to `target`."""
+    def extend(self, tree: PokeTree, near: int, actions: list[PokeAction],
+               score: Callable[[PlanarPose], float], problem: PlanningProblem,
+               termination: Termination, stats: PlanningStats) -> int | None:
+        """Simulate `actions` from node `near`; add the valid result of lowest `score` (its
+        distance to q_rand), or the first result inside the goal region."""
         start = tree.nodes[near].pose
-        weight = 0.0 if is_goal else self.settings.yaw_weight
         best: tuple[float, PlanarPose, PokeAction] | None = None
         for action in actions:
             if termination.out_of_time():
@@ -86,7 +90,7 @@ class PokeRRT(Planner):
             if problem.goal.contains(pose):
                 best = (-1.0, pose, action)
                 break
-            d = distance(pose, target, weight)
+            d = score(pose)
             if best is None or d < best[0]:
                 best = (d, pose, action)
         if best is None:

@@ -46,6 +46,10 @@ class PokeTree:
         self.active[index] = True
         return index
 
+    def poses(self) -> np.ndarray:
+        """(x, y, yaw) of every node, shape (n, 3); a view, not a copy."""
+        return self._xyz[:len(self.nodes)]
+
     def distances(self, target: PlanarPose, position_only: bool = False) -> np.ndarray:
         """Distance from every node to `target` (weighted SE(2), or planar position only)."""
         xyz = self._xyz[:len(self.nodes)]

@@ -11,6 +11,7 @@ motion matters) and the object slides until it is at rest.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -20,6 +21,9 @@ import pybullet as pb
 from poke_interfaces_py.domain import PlanarPose, PokeAction
 from poke_sim_bridge.panda import ARM_JOINTS, STOW_CONFIGURATION
 from poke_sim_bridge.world import PokeWorld
+
+# Contacts whose arm configurations are remembered: more than one extension's candidates.
+CONFIGURATION_CACHE_SIZE = 64
 
 
 @dataclass(frozen=True)
@@ -104,8 +108,9 @@ class PokeSimulator:
         self.settings = settings
         self._arm_obstacles = frozenset([world.table, *world.obstacles])
         self._object_obstacles = frozenset([*world.obstacles, *(a.body for a in world.arms[1:])])
-        self._cached_key: tuple | None = None
-        self._cached_configs: tuple[np.ndarray, np.ndarray] | str = ''
+        # Arm configurations (or why there are none) per (object pose, contact): the planner
+        # asks for the fastest feasible speed of every contact point before simulating any.
+        self._configurations: OrderedDict[tuple, tuple[np.ndarray, np.ndarray] | str] = OrderedDict()
 
     def strike_configurations(self, action: PokeAction) -> StrikeConfigurations | str:
         """The arm configurations for `action` at the object's current pose, or why it is infeasible.
@@ -113,11 +118,7 @@ class PokeSimulator:
         IK and collision checks do not depend on the speed, so they are cached per contact
         (the planner tries several speeds at each contour point); the joint-speed check is not.
         """
-        key = (self.world.object_pose(), action.contact_point, action.normal,
-               action.striking_point, action.height)
-        if key != self._cached_key:
-            self._cached_key, self._cached_configs = key, self._arm_configurations(action)
-        configs = self._cached_configs
+        configs = self._cached_arm_configurations(action)
         if isinstance(configs, str):
             return configs
         ratio, joint, where = self._joint_speed_ratio(configs, action.direction, action.speed)
@@ -138,8 +139,22 @@ class PokeSimulator:
         configs = self.strike_configurations(unit)
         if isinstance(configs, str) and not configs.startswith('joint velocity'):
             return configs
-        ratio, _, _ = self._joint_speed_ratio(self._cached_configs, unit.direction, 1.0)
+        ratio, _, _ = self._joint_speed_ratio(self._cached_arm_configurations(unit),
+                                              unit.direction, 1.0)
         return 1.0 / ratio
+
+    def _cached_arm_configurations(self, action: PokeAction) -> tuple[np.ndarray, np.ndarray] | str:
+        """`_arm_configurations`, remembered for the last CONFIGURATION_CACHE_SIZE contacts."""
+        key = (self.world.object_pose(), action.contact_point, action.normal,
+               action.striking_point, action.height)
+        cache = self._configurations
+        if key in cache:
+            cache.move_to_end(key)
+        else:
+            cache[key] = self._arm_configurations(action)
+            if len(cache) > CONFIGURATION_CACHE_SIZE:
+                cache.popitem(last=False)
+        return cache[key]
 
     def _joint_speed_ratio(self, configs: tuple[np.ndarray, np.ndarray], direction: tuple,
                            speed: float) -> tuple[float, int, str]:
