@@ -10,15 +10,19 @@ planner_node:
     # directory or $POKE_CONFIG_DIR) or a path to a scenario file. s1 has no obstacles: the
     # quickest scenario to try the stack with.
     scenario: s1
-    # 'pokerrt' or 'pokerrt_star'. PokeRRT is the paper's planner and answers fastest;
-    # PokeRRT* spends refine_time_s more per request on plans with fewer pokes and simulates a
-    # random-poke data set on its first request (cached in $POKERRT_CACHE_DIR).
+    # 'pokerrt' or 'pokerrt_star'. PokeRRT is the paper's planner; PokeRRT* searches informed
+    # by a poke model and finds plans with fewer pokes, mostly faster. On its first request it
+    # simulates a random-poke data set and tabulates the arm's strike speeds (a few seconds,
+    # cached in $POKERRT_CACHE_DIR), and for each new goal it builds a distance field and a
+    # pokes-to-go map (one to two seconds, kept while the goal stays the same).
     planner: pokerrt
 
     # --- sampling (SPEC §6 step 1) --------------------------------------------------------
-    # Probability [0, 1] that q_rand is the goal rather than a uniform sample on the table.
-    # 0.3: most samples still explore (needed around obstacles and through S5's tunnel), while
-    # about one extension in three heads straight for the goal.
+    # Probability [0, 1] that q_rand is the goal rather than a uniform sample of the workspace:
+    # the table within reach of robot 1 (arm_reach plus half the object's diagonal from its
+    # base), where a poke can still act; samples beyond only drag the tree towards poses no
+    # poke leaves. 0.3: most samples still explore (needed around obstacles and through S5's
+    # tunnel), while about one extension in three heads straight for the goal.
     goal_bias: 0.3
     # Uniform samples of q_rand stay this far (m) inside the table edges. 0.05 m, about half
     # the object's short side: a target at the very edge only invites pokes off the table.
@@ -85,14 +89,23 @@ planner_node:
 
     # --- PokeRRT* only ---------------------------------------------------------------------
     # Random pokes simulated for the displacement data set (rewiring radius and delta-q
-    # proposals). 300: a stable mean displacement in a few seconds of simulation.
+    # proposals), each struck across robot 1's reach on an empty table so that every speed of
+    # the range is feasible. 300: about 240 usable pokes (the rest are too close to a corner
+    # or tip the object), a stable mean displacement, in about two seconds of simulation.
     dataset_size: 300
-    # Data-set predictions closest to q_rand re-simulated per extension. 8: a few
-    # well-aimed proposals cost less than the cone-filtered candidates they replace.
+    # Data-set predictions re-simulated per extension: those landing closest to q_rand, or
+    # for the goal sample those with the fewest predicted pokes to go. 8: a few well-aimed
+    # proposals cost less than the cone-filtered candidates they replace.
     delta_q_proposals: 8
-    # Time (s) spent after the first solution looking for plans with fewer pokes. 2.0 s:
-    # most of the improvement comes early; it adds directly to every request's answer time.
-    refine_time_s: 2.0
+    # PokeRRT*'s goal bias. Its goal samples run the informed best-first expansion (the data
+    # set's predictions, the strike speed map and the pokes-to-go map pick what to simulate),
+    # its main engine; uniform samples only keep it exploring. 0.5: measured faster than 0.3
+    # in every scenario (S5 median 3.5 s against 5.9 s) with the same poke counts.
+    star_goal_bias: 0.5
+    # Time (s) spent after the first solution looking for plans with fewer pokes. 1.0 s: the
+    # informed search's first plan is rarely beaten later (in 10 S5 trials, never); it adds
+    # directly to every request's answer time.
+    refine_time_s: 1.0
     # Rewiring radius as a fraction of the mean random-poke displacement. 0.25: nodes that
     # close are interchangeable for the next poke, so the one needing more pokes is pruned.
     rewire_radius_fraction: 0.25

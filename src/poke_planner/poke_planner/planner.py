@@ -38,6 +38,12 @@ class Planner(abc.ABC):
         # only overlaps deeper than the contact tolerance make it invalid.
         self.start_validity = PoseValidity(scenario, -START_CONTACT_TOLERANCE)
 
+    @property
+    def reach(self) -> float:
+        """Farthest object centre (m from robot 1's base) with a contour point within arm_reach."""
+        size = self.scenario.object.size
+        return self.settings.arm_reach + math.hypot(size[0], size[1]) / 2.0
+
     def close(self) -> None:
         if self._own_propagator:
             self.propagator.close()
@@ -67,10 +73,7 @@ class Planner(abc.ABC):
         if problem_text is not None:
             return PlanResult.INVALID_START, f'start is invalid: {problem_text}'
         base = self.scenario.poking_robot.base
-        size = self.scenario.object.size
-        half_diagonal = math.hypot(size[0], size[1]) / 2.0
-        reach = self.settings.arm_reach + half_diagonal
-        if math.hypot(start.x - base[0], start.y - base[1]) > reach:
+        if math.hypot(start.x - base[0], start.y - base[1]) > self.reach:
             return (PlanResult.INVALID_START,
                     f'start is out of robot 1\'s reach: no contour point is within '
                     f'{self.settings.arm_reach:.2f} m of its base')
@@ -85,10 +88,10 @@ class Planner(abc.ABC):
                     f'the object cannot rest at the goal ({gx:.3f}, {gy:.3f}) in any orientation: '
                     f'{self.validity.problem(PlanarPose(gx, gy, 0.0))}')
         gap = math.hypot(gx - base[0], gy - base[1]) - goal.tolerance
-        if gap > reach + self.settings.max_slide:
+        if gap > self.reach + self.settings.max_slide:
             return (PlanResult.INVALID_GOAL,
                     f'goal region is {gap:.2f} m from robot 1, farther than any poke can slide '
-                    f'the object ({reach + self.settings.max_slide:.2f} m)')
+                    f'the object ({self.reach + self.settings.max_slide:.2f} m)')
         return None
 
 

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from poke_interfaces_py.domain import PlanarPose
+from poke_interfaces_py.domain import PlanarPose, PokeAction
 from poke_interfaces_py.scenario import Scenario
 from poke_planner.propagator import SimPropagator
 from poke_planner.settings import PlannerSettings
@@ -75,6 +75,11 @@ class PokeDataset:
         c, s = math.cos(pose.yaw), math.sin(pose.yaw)
         dx, dy, dyaw = self.rows[:, 2], self.rows[:, 3], self.rows[:, 4]
         return np.column_stack([pose.x + c * dx - s * dy, pose.y + s * dx + c * dy, pose.yaw + dyaw])
+
+    def action(self, row: int, pose: PlanarPose, d_extend: float, height: float) -> PokeAction:
+        """Entry `row`'s poke applied to the object resting at `pose`."""
+        point, normal, _ = contour_point(pose, self.size, float(self.rows[row, 0]))
+        return make_poke(point, normal, float(self.rows[row, 1]), d_extend, height)
 
     def strikes(self, pose: PlanarPose, d_extend: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """World striking point (x, y) and strike direction yaw of every entry at `pose`."""

@@ -31,7 +31,7 @@ class PokeRRT(Planner):
     def grow(self, tree: PokeTree, problem: PlanningProblem, termination: Termination,
              rng: np.random.Generator, stats: PlanningStats, stop_at_goal: bool) -> list[int]:
         """Extend `tree` until a node reaches the goal (or termination); the goal nodes found."""
-        sampler = self.sampler(problem, rng)
+        sampler = self.sampler(problem, rng, self.settings.goal_bias)
         goal_nodes: list[int] = []
         while not termination.should_stop(len(tree)):
             stats.iterations += 1
@@ -65,9 +65,12 @@ class PokeRRT(Planner):
                         for speed in sample_speeds(limit, settings, rng)]
         return actions
 
-    def sampler(self, problem: PlanningProblem, rng: np.random.Generator) -> ConfigurationSampler:
-        return ConfigurationSampler(self.scenario.table, problem.goal, self.settings.goal_bias,
-                                    self.settings.sample_margin, rng)
+    def sampler(self, problem: PlanningProblem, rng: np.random.Generator,
+                goal_bias: float) -> ConfigurationSampler:
+        base = self.scenario.poking_robot.base
+        return ConfigurationSampler(self.scenario.table, problem.goal, goal_bias,
+                                    self.settings.sample_margin, rng, (base[0], base[1]),
+                                    self.reach)
 
     def extend(self, tree: PokeTree, near: int, actions: list[PokeAction],
                score: Callable[[PlanarPose], float], problem: PlanningProblem,

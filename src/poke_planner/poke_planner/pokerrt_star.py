@@ -39,7 +39,6 @@ from poke_planner.propagator import Propagator
 from poke_planner.se2 import distance
 from poke_planner.settings import PlannerSettings
 from poke_planner.tree import PokeTree
-from poke_sim_bridge.contour import contour_point, make_poke
 from poke_sim_bridge.strike_speed_map import StrikeSpeedMap
 
 
@@ -126,7 +125,7 @@ class PokeRRTStar(PokeRRT):
         """Grow the tree towards plans with fewer pokes than the best so far until `deadline`
         (or the first goal node, with `stop_at_goal`)."""
         tree, termination = search.tree, search.termination
-        sampler = self.sampler(search.problem, search.rng)
+        sampler = self.sampler(search.problem, search.rng, self.settings.star_goal_bias)
         while termination.elapsed() < deadline and not termination.should_stop(len(tree)):
             search.stats.iterations += 1
             target, is_goal = sampler.sample()
@@ -249,10 +248,8 @@ class PokeRRTStar(PokeRRT):
 
     def dataset_poke(self, pose: PlanarPose, row: int) -> PokeAction:
         """The data set's poke `row` applied to the object at `pose`."""
-        arc_length, speed = self.dataset.rows[row, :2]
-        point, normal, _ = contour_point(pose, self.scenario.object.size, float(arc_length))
-        return make_poke(point, normal, float(speed), self.settings.d_extend,
-                         self.scenario.object.half_height)
+        return self.dataset.action(row, pose, self.settings.d_extend,
+                                   self.scenario.object.half_height)
 
     @staticmethod
     def rewire(tree: PokeTree, new: int, radius: float) -> bool:

@@ -17,7 +17,8 @@ class PlannerSettings:
 
     goal_bias: float = _setting(
         0.3,
-        'probability that q_rand is the goal instead of a uniform sample on the table, in [0, 1]')
+        'probability that q_rand is the goal instead of a uniform sample of the table within '
+        'robot 1\'s reach, in [0, 1]')
     cone_half_angle_deg: float = _setting(
         35.0,
         'half angle of the cone behind the object, seen from q_rand, in which contact points are '
@@ -80,9 +81,14 @@ class PlannerSettings:
         'PokeRRT* only: random pokes simulated for the displacement data set')
     delta_q_proposals: int = _setting(
         8,
-        'PokeRRT* only: data-set predictions closest to q_rand re-simulated per extension')
+        'PokeRRT* only: data-set predictions re-simulated per extension (closest to q_rand, '
+        'or fewest predicted pokes to go for the goal sample)')
+    star_goal_bias: float = _setting(
+        0.5,
+        'PokeRRT* only: probability that q_rand is the goal, in [0, 1]; its goal samples run '
+        'the informed best-first expansion')
     refine_time_s: float = _setting(
-        2.0,
+        1.0,
         'PokeRRT* only: time spent after the first solution looking for fewer pokes (s)')
     rewire_radius_fraction: float = _setting(
         0.25,
@@ -90,8 +96,9 @@ class PlannerSettings:
 
     def __post_init__(self) -> None:
         problems = []
-        if not 0.0 <= self.goal_bias <= 1.0:
-            problems.append(f'goal_bias must be in [0, 1], got {self.goal_bias}')
+        for name in ('goal_bias', 'star_goal_bias'):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                problems.append(f'{name} must be in [0, 1], got {getattr(self, name)}')
         if not 0.0 < self.cone_half_angle_deg <= 90.0:
             problems.append(f'cone_half_angle_deg must be in (0, 90], got {self.cone_half_angle_deg}')
         if not 0.0 < self.speed_min <= self.speed_max:

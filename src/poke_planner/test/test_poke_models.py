@@ -1,0 +1,121 @@
+"""Unit tests of PokeRRT*'s models: goal distance field, strike speed map, random-poke data set
+and pokes-to-go map. Each checks a model against what it stands for (geometry, the simulator)."""
+import math
+
+import numpy as np
+import pytest
+
+from poke_interfaces_py.domain import PlanarPose
+from poke_interfaces_py.scenario_loader import load_scenario
+from poke_planner.goal_distance import GoalDistanceField
+from poke_planner.poke_dataset import load_or_compute_speed_map, load_or_generate
+from poke_planner.pokes_to_go import PokesToGoMap
+from poke_planner.propagator import SimPropagator
+from poke_planner.settings import PlannerSettings
+from poke_sim_bridge.contour import make_poke
+
+SETTINGS = PlannerSettings()
+
+
+@pytest.fixture(scope='module')
+def s1():
+    return load_scenario('s1')
+
+
+@pytest.fixture(scope='module')
+def models(s1):
+    return load_or_generate(s1, SETTINGS), load_or_compute_speed_map(s1, SETTINGS)
+
+
+def gap(scenario, x, y):
+    gx, gy = scenario.goal.position
+    return math.hypot(x - gx, y - gy) - scenario.goal.tolerance
+
+
+def test_distance_field_is_the_straight_gap_on_an_empty_table_and_zero_in_the_goal(s1):
+    field = GoalDistanceField(s1, s1.goal)
+    start = s1.object.start
+    assert field.distance(*s1.goal.position) == 0.0
+    assert gap(s1, start.x, start.y) <= field.distance(start.x, start.y) <= \
+        1.03 * gap(s1, start.x, start.y) + 0.02
+
+
+def test_distance_field_goes_round_obstacles_and_is_infinite_inside_them():
+    s3 = load_scenario('s3')
+    field = GoalDistanceField(s3, s3.goal)
+    obstacle = s3.obstacles[0].center
+    assert math.isinf(field.distance(*obstacle))
+    # Just before the obstacle on the start-goal line the way round is longer than the gap.
+    x, y = obstacle[0] - 0.12, obstacle[1]
+    assert field.distance(x, y) > gap(s3, x, y) + 0.02
+    assert not field.clear(obstacle[0] - 0.06, obstacle[1], field.slide_radius)
+    assert not field.slide_is_clear(np.array(x), np.array(y), np.array(0.24), np.array(0.0))
+
+
+def test_strike_speed_map_predicts_the_simulators_speed_limit(s1, models):
+    _, speed_map = models
+    propagator = SimPropagator(s1)
+    try:
+        rng = np.random.default_rng(3)
+        errors = []
+        for _ in range(40):
+            r, bearing, yaw = rng.uniform(0.35, 0.75), rng.uniform(-0.8, 0.8), rng.uniform(-3, 3)
+            striking = (r * math.cos(bearing), r * math.sin(bearing))
+            direction = (math.cos(yaw), math.sin(yaw))
+            contact = (striking[0] + 0.03 * direction[0], striking[1] + 0.03 * direction[1])
+            action = make_poke(contact, (-direction[0], -direction[1]), 1.0, 0.03,
+                               s1.object.half_height)
+            limit = propagator.max_speed(PlanarPose(-0.6, 0.0, 0.0), action)
+            true = 0.0 if isinstance(limit, str) else min(limit, 1.0)
+            predicted = min(float(speed_map.max_speed(*striking, yaw)), 1.0)
+            errors.append(abs(predicted - true))
+    finally:
+        propagator.close()
+    # Off by under 0.05 m/s for most strikes; the misses are at the edge of the reach, where
+    # interpolation mixes feasible and infeasible grid points.
+    assert np.median(errors) < 0.02
+    assert np.mean(np.array(errors) < 0.05) >= 0.8
+
+
+def test_strike_speed_map_has_radial_strikes_slower_than_across_and_none_beyond_reach(models):
+    _, speed_map = models
+    radial, across = speed_map.max_speed(0.55, 0.0, 0.0), speed_map.max_speed(0.55, 0.0, math.pi / 2)
+    assert 0.4 < radial < across
+    assert speed_map.max_speed(1.2, 0.0, math.pi / 2) == 0.0
+
+
+def test_data_set_predictions_transfer_to_other_resting_poses(s1, models):
+    """A poke's displacement in the object's frame is what the simulator does elsewhere too."""
+    dataset, _ = models
+    assert len(dataset.rows) > 0.7 * SETTINGS.dataset_size
+    propagator = SimPropagator(s1)
+    try:
+        errors = []
+        for row in range(0, 60, 4):
+            if dataset.rows[row, 1] > 0.6:
+                continue  # fast pokes are infeasible at some of these poses
+            for pose in (PlanarPose(0.45, -0.1, 0.3), PlanarPose(0.55, 0.15, -2.0)):
+                action = dataset.action(row, pose, SETTINGS.d_extend, s1.object.half_height)
+                outcome = propagator.propagate(pose, action)
+                if outcome.ok:
+                    predicted = dataset.predict(pose)[row]
+                    errors.append(math.hypot(outcome.final_pose.x - predicted[0],
+                                             outcome.final_pose.y - predicted[1]))
+    finally:
+        propagator.close()
+    assert len(errors) >= 8
+    assert np.median(errors) < 0.01
+
+
+def test_pokes_to_go_is_zero_in_the_goal_and_needs_more_pokes_farther_away(s1, models):
+    dataset, speed_map = models
+    field = GoalDistanceField(s1, s1.goal)
+    pokes = PokesToGoMap(s1.table, s1.goal, field, dataset, speed_map, SETTINGS.d_extend,
+                         SETTINGS.speed_margin)
+    assert pokes.pokes_to_go(*s1.goal.position, 0.0) == 0.0
+    start = s1.object.start
+    from_start = pokes.pokes_to_go(start.x, start.y, start.yaw)
+    # At least the distance left over the longest poke, and within the planners' reach.
+    assert math.ceil(gap(s1, start.x, start.y) / dataset.max_displacement) <= from_start <= 6
+    assert pokes.pokes_to_go(0.3, -0.05, 0.0) >= from_start
+    assert math.isinf(pokes.pokes_to_go(5.0, 0.0, 0.0))
