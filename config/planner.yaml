@@ -10,12 +10,13 @@ planner_node:
     # directory or $POKE_CONFIG_DIR) or a path to a scenario file. s1 has no obstacles: the
     # quickest scenario to try the stack with.
     scenario: s1
-    # 'pokerrt' or 'pokerrt_star'. PokeRRT is the paper's planner; PokeRRT* searches informed
-    # by a poke model and finds plans with fewer pokes, mostly faster. On its first request it
-    # simulates a random-poke data set and tabulates the arm's strike speeds (a few seconds,
-    # cached in $POKERRT_CACHE_DIR), and for each new goal it builds a distance field and a
-    # pokes-to-go map (one to two seconds, kept while the goal stays the same).
-    planner: pokerrt
+    # 'pokerrt_star' or 'pokerrt'. PokeRRT* (the default) searches informed by a poke model and
+    # finds plans with fewer pokes, faster in every scenario (README, Benchmarks); PokeRRT is
+    # the paper's planner. On its first request PokeRRT* simulates a random-poke data set and
+    # tabulates the arm's strike speeds (a few seconds, cached in $POKERRT_CACHE_DIR), and for
+    # each new goal it builds a distance field and a pokes-to-go map (one to two seconds, kept
+    # while the goal stays the same, as it does while the executor replans).
+    planner: pokerrt_star
 
     # --- sampling (SPEC §6 step 1) --------------------------------------------------------
     # Probability [0, 1] that q_rand is the goal rather than a uniform sample of the workspace:

@@ -86,7 +86,7 @@ SHUTDOWN_WAIT_S = 5.0
 NODE_PARAMETERS: dict[str, tuple[str, str]] = {
     'scenario': ('s1', "scenario to plan in: 's1'..'s6' (config/s<N>.yaml) or a scenario "
                        'file path'),
-    'planner': ('pokerrt', "planner: 'pokerrt' or 'pokerrt_star'"),
+    'planner': ('pokerrt_star', "planner: 'pokerrt_star' (informed, fewer pokes) or 'pokerrt'"),
 }
 """The node's own parameters (name -> default, description); the rest are PlannerSettings."""
 

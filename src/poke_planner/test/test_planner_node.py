@@ -81,6 +81,7 @@ class PlannerHarness:
     """planner_node in its own process and a client node in a private context, one domain."""
 
     def __init__(self, log_dir: Path, domain_id: int, parameters: dict[str, Any]) -> None:
+        self.parameters = parameters
         self.stack = Stack(log_dir, domain_id=domain_id)
         params_file = (self.stack.install_dir / 'poke_planner' / 'share' / 'poke_planner'
                        / 'config' / 'planner.yaml')
@@ -179,14 +180,15 @@ def domain_id() -> int:
     return isolated_domain_id()
 
 
-@pytest.fixture(scope='module')
-def planner(tmp_path_factory: pytest.TempPathFactory,
+@pytest.fixture(scope='module', params=['pokerrt', 'pokerrt_star'])
+def planner(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory,
             domain_id: int) -> Iterator[PlannerHarness]:
+    """planner_node with each planner in turn: both serve the same contract."""
     with pytest.MonkeyPatch.context() as env:
         env.setenv('ROS_DOMAIN_ID', str(domain_id))
         env.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
         with running_planner(tmp_path_factory.mktemp('planner_node'), domain_id,
-                             time_budget_s=TIME_BUDGET_S) as harness:
+                             time_budget_s=TIME_BUDGET_S, planner=request.param) as harness:
             yield harness
 
 
@@ -210,7 +212,8 @@ def test_valid_request_plans_into_the_goal_region_and_publishes_the_plan(
     assert tuple(status.values)[:len(PLANNER_STATUS_KEYS)] == PLANNER_STATUS_KEYS
     assert int_value(status, 'num_pokes') == len(poses) - 1
     assert int_value(status, 'simulated_pokes') >= len(poses) - 1
-    assert (status.values['planner'], status.values['seed']) == ('pokerrt', '0')
+    assert status.values['planner'] == planner.parameters['planner']
+    assert status.values['seed'] == '0'
 
     stamp = stamp_to_ns(response.plan.header.stamp)
     assert planner.spin_until(lambda: stamped(planner.paths, stamp) is not None

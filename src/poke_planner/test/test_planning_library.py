@@ -9,7 +9,7 @@ from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.actions import candidate_contacts, in_cone, sample_speeds
 from poke_planner.planner import make_planner
 from poke_planner.problem import PlanningProblem, Termination
-from poke_planner.se2 import distance
+from poke_planner.se2 import ConfigurationSampler, distance
 from poke_planner.settings import PlannerSettings
 from poke_planner.tree import PokeTree, fewest_pokes
 from poke_planner.validity import PoseValidity
@@ -56,6 +56,20 @@ def test_speeds_stay_within_the_feasible_range_and_include_the_fastest():
     assert all(settings.speed_min <= v <= 0.62 for v in speeds)
     assert sample_speeds(0.2, settings, np.random.default_rng(0)) == []
     assert max(sample_speeds(3.0, settings, np.random.default_rng(0))) == settings.speed_max
+
+
+def test_uniform_samples_lie_on_the_table_within_reach_and_goal_samples_on_the_goal():
+    scenario = load_scenario('s6')
+    sampler = ConfigurationSampler(scenario.table, scenario.goal, 0.3, 0.05,
+                                   np.random.default_rng(0), (0.0, 0.0), 0.93)
+    samples = [sampler.sample() for _ in range(2000)]
+    uniform = [q for q, is_goal in samples if not is_goal]
+    goal = [q for q, is_goal in samples if is_goal]
+    assert 0.25 < len(goal) / len(samples) < 0.35
+    assert all((q.x, q.y) == scenario.goal.position for q in goal)
+    assert all(math.hypot(q.x, q.y) <= 0.93 and scenario.table.contains(q.x, q.y, 0.05)
+               for q in uniform)
+    assert max(q.x for q in uniform) > 0.85  # the whole reach is covered, not a part
 
 
 def test_nearest_uses_the_weighted_se2_distance_and_skips_inactive_nodes():

@@ -8,10 +8,11 @@ from poke_planner.problem import PlanningProblem
 from poke_planner.settings import PlannerSettings
 
 
+@pytest.mark.parametrize('planner_name', ['pokerrt', 'pokerrt_star'])
 @pytest.mark.parametrize('scenario_name', ['s1', 's3', 's5', 's6'])
-def test_seeded_plan_reaches_the_goal_when_replayed(scenario_name):
+def test_seeded_plan_reaches_the_goal_when_replayed(scenario_name, planner_name):
     scenario = load_scenario(scenario_name)
-    planner = make_planner('pokerrt', scenario, PlannerSettings(time_budget_s=120.0))
+    planner = make_planner(planner_name, scenario, PlannerSettings(time_budget_s=120.0))
     try:
         problem = PlanningProblem.from_scenario(scenario)
         result = planner.solve(problem, seed=0)
