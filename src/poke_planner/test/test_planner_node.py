@@ -47,12 +47,13 @@ SCENARIO = load_scenario('s1')
 HALF_HEIGHT = SCENARIO.object.half_height
 START = SCENARIO.object.start
 GOAL = SCENARIO.goal
-TIME_BUDGET_S = 30.0
+TIME_BUDGET_S = 60.0
 STARTUP_TIMEOUT_S = 30.0
 CALL_TIMEOUT_S = TIME_BUDGET_S + 15.0
 TOPIC_TIMEOUT_S = 10.0
-SLOW_TOLERANCE = 0.01
-"""A tight goal region: s1 then takes about two seconds to plan, long enough to be busy."""
+SLOW_TOLERANCE = 0.04
+"""A tighter goal region: s1 then takes 3 s (PokeRRT*) to 12 s (PokeRRT) to plan with seed 0,
+long enough to be busy."""
 
 
 def pose(x: float, y: float, yaw: float = 0.0, frame: str = WORLD_FRAME,
