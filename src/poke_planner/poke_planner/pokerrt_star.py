@@ -23,6 +23,7 @@ The plan returned never has more pokes than the tree's first solution (`initial_
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -153,7 +154,7 @@ class PokeRRTStar(PokeRRT):
         chosen = chosen[:self.settings.delta_q_proposals]
         proposals.tried[chosen] = True
         pose = search.tree.nodes[near].pose
-        actions = [self.dataset_poke(pose, int(i)) for i in chosen]
+        actions = self.dataset_pokes(pose, chosen)
         if not actions:
             goal = PlanarPose(*search.problem.goal.position, 0.0)
             actions = self.candidate_actions(pose, goal, search.rng)
@@ -177,7 +178,7 @@ class PokeRRTStar(PokeRRT):
         order = np.flatnonzero(proposals.usable)
         chosen = order[np.argsort(gap[order])][:self.settings.delta_q_proposals]
         weight = self.settings.yaw_weight
-        for actions in ([self.dataset_poke(pose, int(i)) for i in chosen],
+        for actions in (self.dataset_pokes(pose, chosen),
                         self.candidate_actions(pose, target, search.rng)):
             new = self.extend(search.tree, near, actions, lambda q: distance(q, target, weight),
                               search.problem, search.termination, search.stats)
@@ -246,10 +247,25 @@ class PokeRRTStar(PokeRRT):
                 usable, np.zeros(len(predicted), dtype=bool))
         return search.proposals[node]
 
-    def dataset_poke(self, pose: PlanarPose, row: int) -> PokeAction:
-        """The data set's poke `row` applied to the object at `pose`."""
-        return self.dataset.action(row, pose, self.settings.d_extend,
-                                   self.scenario.object.half_height)
+    def dataset_pokes(self, pose: PlanarPose, rows: np.ndarray) -> list[PokeAction]:
+        """The data set's pokes `rows` applied to the object at `pose`, each at most
+        `speed_margin` below the arm's exact limit there: the map only predicts the limit, and
+        the executor needs the margin when it re-anchors a poke to the observed pose. A poke
+        the map let through too fast is slowed down to the margin (it slides a little less
+        than predicted, and is simulated anyway)."""
+        settings, height = self.settings, self.scenario.object.half_height
+        actions = []
+        for row in rows:
+            action = self.dataset.action(int(row), pose, settings.d_extend, height)
+            limit = self.propagator.max_speed(pose, action)
+            if isinstance(limit, str):
+                continue
+            top = (1.0 - settings.speed_margin) * limit
+            if action.speed > top >= settings.speed_min:
+                action = dataclasses.replace(action, speed=top)
+            if action.speed <= top:
+                actions.append(action)
+        return actions
 
     @staticmethod
     def rewire(tree: PokeTree, new: int, radius: float) -> bool:
