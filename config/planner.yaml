@@ -10,9 +10,10 @@ planner_node:
     # directory or $POKE_CONFIG_DIR) or a path to a scenario file. s1 has no obstacles: the
     # quickest scenario to try the stack with.
     scenario: s1
-    # 'pokerrt_star' or 'pokerrt'. PokeRRT* (the default) searches informed by a poke model and
-    # finds plans with fewer pokes, faster in every scenario (README, Benchmarks); PokeRRT is
-    # the paper's planner. On its first request PokeRRT* simulates a random-poke data set and
+    # 'pokerrt_star' or 'pokerrt'. PokeRRT* (the default) searches informed by a poke model: it
+    # finds plans with fewer pokes in every scenario and is much faster where PokeRRT is slow
+    # (S5, S6); in S1-S4 both answer in under 2 s (README, Benchmarks). PokeRRT is the paper's
+    # planner. On its first request PokeRRT* simulates a random-poke data set and
     # tabulates the arm's strike speeds (a few seconds, cached in $POKERRT_CACHE_DIR), and for
     # each new goal it builds a distance field and a pokes-to-go map (one to two seconds, kept
     # while the goal stays the same, as it does while the executor replans).
@@ -100,8 +101,8 @@ planner_node:
     delta_q_proposals: 8
     # PokeRRT*'s goal bias. Its goal samples run the informed best-first expansion (the data
     # set's predictions, the strike speed map and the pokes-to-go map pick what to simulate),
-    # its main engine; uniform samples only keep it exploring. 0.5: measured faster than 0.3
-    # in every scenario (S5 median 3.5 s against 5.9 s) with the same poke counts.
+    # its main engine; uniform samples only keep it exploring. 0.5: in S5 (10 trials each) a
+    # median of 3.5 s against 5.9 s at 0.3, with 5.0 against 5.1 pokes.
     star_goal_bias: 0.5
     # Time (s) spent after the first solution looking for plans with fewer pokes. 1.0 s: the
     # informed search's first plan is rarely beaten later (in 10 S5 trials, never); it adds
