@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from poke_interfaces_py.scenario import GoalRegion, Scenario
+from poke_interfaces_py.scenario import Box, GoalRegion, Scenario
 
 RESOLUTION = 0.01  # m per grid cell
 _STEPS = [(di, dj, math.hypot(di, dj)) for di in range(-2, 3) for dj in range(-2, 3)
@@ -78,7 +78,7 @@ class GoalDistanceField:
         return np.where(inside, grid[np.where(inside, i, 0), np.where(inside, j, 0)], outside)
 
 
-def _distance_to_box(box, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+def _distance_to_box(box: Box, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
     """Distance from each point to the footprint of `box` (0 inside)."""
     c, s = math.cos(box.yaw), math.sin(box.yaw)
     dx, dy = xs - box.center[0], ys - box.center[1]

@@ -51,7 +51,7 @@ class PokesToGoMap:
         sx0, sy0 = cx[self._starts, None], cy[self._starts, None]
         # Per yaw bin: the state (yaw bin, cell) each poke from each start cell leads to
         # (-1: into the goal, -2: unusable).
-        self._landings = []
+        landings = []
         for k in range(YAWS):
             origin = PlanarPose(0.0, 0.0, self._yaw(k))
             moved = dataset.predict(origin)
@@ -67,9 +67,9 @@ class PokesToGoMap:
             cell = self._cell(lx, ly)
             reached = np.hypot(lx - goal.position[0], ly - goal.position[1]) <= goal.tolerance
             state = self._yaw_bin(moved[:, 2]) * cells + cell
-            self._landings.append(np.where(usable & reached, -1, np.where(
+            landings.append(np.where(usable & reached, -1, np.where(
                 usable & (cell >= 0), state, -2)).astype(np.int32))
-        self._iterate()
+        self._iterate(landings)
 
     @staticmethod
     def _yaw(k: int) -> float:
@@ -86,20 +86,20 @@ class PokesToGoMap:
         inside = (i >= 0) & (i < self._nx) & (j >= 0) & (j < self._ny)
         return np.where(inside, i * self._ny + j, -2)
 
-    def _iterate(self) -> None:
-        """Bellman updates pokes(s) = 1 + min over feasible pokes of pokes(landing)."""
+    def _iterate(self, landings: list[np.ndarray]) -> None:
+        """Bellman updates pokes(s) = 1 + min over feasible pokes of pokes(landing), where
+        `landings[k]` holds the landing state of each poke from each start cell at yaw bin k."""
         for _ in range(MAX_POKES):
             # Index -1 (into the goal) reads 0, index -2 (unusable) reads inf.
             extended = np.concatenate([self._pokes.ravel(), [np.inf, 0.0]])
             changed = False
-            for k, landing in enumerate(self._landings):
+            for k, landing in enumerate(landings):
                 current = self._pokes[k, self._starts]
                 updated = np.minimum(current, 1.0 + extended[landing].min(axis=1))
                 changed |= not np.array_equal(updated, current)
                 self._pokes[k, self._starts] = updated
             if not changed:
                 break
-        del self._landings  # only needed to build the map
 
     def pokes_to_go(self, x: np.ndarray | float, y: np.ndarray | float,
                     yaw: np.ndarray | float) -> np.ndarray:
