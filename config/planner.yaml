@@ -96,9 +96,11 @@ planner_node:
     # or tip the object), a stable mean displacement, in about two seconds of simulation.
     dataset_size: 300
     # Data-set predictions re-simulated per extension: those landing closest to q_rand, or
-    # for the goal sample those with the fewest predicted pokes to go. 8: a few well-aimed
-    # proposals cost less than the cone-filtered candidates they replace.
-    delta_q_proposals: 8
+    # for the goal sample those with the fewest predicted pokes to go. 12: a few well-aimed
+    # proposals cost less than the cone-filtered candidates they replace. Against 8 in
+    # make bench-planner (20 trials): S3 4.95 pokes instead of 5.05, other scenarios within
+    # 0.05 pokes, for 0.1-1.0 s more median planning.
+    delta_q_proposals: 12
     # PokeRRT*'s goal bias. Its goal samples run the informed best-first expansion (the data
     # set's predictions, the strike speed map and the pokes-to-go map pick what to simulate),
     # its main engine; uniform samples only keep it exploring. 0.5: in S5 (10 trials each) a

@@ -80,7 +80,7 @@ class PlannerSettings:
         300,
         'PokeRRT* only: random pokes simulated for the displacement data set')
     delta_q_proposals: int = _setting(
-        8,
+        12,
         'PokeRRT* only: data-set predictions re-simulated per extension (closest to q_rand, '
         'or fewest predicted pokes to go for the goal sample)')
     star_goal_bias: float = _setting(
