@@ -51,11 +51,6 @@ class PokeDataset:
         return float(np.mean(self._displacements))
 
     @property
-    def long_displacement(self) -> float:
-        """A long poke: the 75th percentile of the displacements."""
-        return float(np.percentile(self._displacements, 75))
-
-    @property
     def max_displacement(self) -> float:
         return float(np.max(self._displacements))
 

@@ -210,7 +210,7 @@ class PokeRRTStar(PokeRRT):
         active node can still lead to a plan with fewer pokes than the best one."""
         tree, dataset = search.tree, self.dataset
         poses = tree.poses()
-        pokes = np.array([n.pokes for n in tree.nodes])
+        pokes = tree.poke_counts()
         left = search.field.distance(poses[:, 0], poses[:, 1])
         lower_bound = pokes + np.maximum(1, np.ceil(left / (1.2 * dataset.max_displacement)))
         usable = tree.active[:len(tree)] & (lower_bound < search.best)
@@ -274,7 +274,7 @@ class PokeRRTStar(PokeRRT):
         node = tree.nodes[new]
         close = tree.distances(node.pose, position_only=True) <= radius
         close[new] = False
-        pokes = np.array([n.pokes for n in tree.nodes])
+        pokes = tree.poke_counts()
         active = tree.active[:len(tree)]
         if (close & active & (pokes <= node.pokes)).any():
             tree.active[new] = False

@@ -29,6 +29,7 @@ class PokeTree:
         self._xyz = np.empty((capacity, 3))
         self.active = np.zeros(capacity, dtype=bool)  # False: pruned from parent selection
         self.failures = np.zeros(capacity, dtype=int)  # consecutive failed extensions
+        self._pokes = np.zeros(capacity, dtype=int)
         self.add(root, -1, None)
 
     def __len__(self) -> int:
@@ -40,15 +41,21 @@ class PokeTree:
             self._xyz = np.concatenate([self._xyz, np.empty_like(self._xyz)])
             self.active = np.concatenate([self.active, np.zeros_like(self.active)])
             self.failures = np.concatenate([self.failures, np.zeros_like(self.failures)])
+            self._pokes = np.concatenate([self._pokes, np.zeros_like(self._pokes)])
         pokes = 0 if parent < 0 else self.nodes[parent].pokes + 1
         self.nodes.append(Node(pose, parent, action, pokes))
         self._xyz[index] = (pose.x, pose.y, pose.yaw)
+        self._pokes[index] = pokes
         self.active[index] = True
         return index
 
     def poses(self) -> np.ndarray:
         """(x, y, yaw) of every node, shape (n, 3); a view, not a copy."""
         return self._xyz[:len(self.nodes)]
+
+    def poke_counts(self) -> np.ndarray:
+        """Pokes from the root to every node, shape (n,); a view, not a copy."""
+        return self._pokes[:len(self.nodes)]
 
     def distances(self, target: PlanarPose, position_only: bool = False) -> np.ndarray:
         """Distance from every node to `target` (weighted SE(2), or planar position only)."""
