@@ -30,9 +30,11 @@ planner_node:
     # the object's short side: a target at the very edge only invites pokes off the table.
     sample_margin: 0.05
     # Weight (m/rad) of the yaw difference in the distance sqrt(dx^2 + dy^2 + (w dyaw)^2) used
-    # to pick the nearest node. 0.1: a 90 degree turn counts like 16 cm, so position
-    # dominates (the goal region ignores yaw) without ignoring orientation altogether.
-    yaw_weight: 0.1
+    # to pick the nearest node. 0.2: a 90 degree turn counts like 31 cm. The box can only be
+    # struck along its faces' normals, so its yaw decides where a poke can send it: in S6
+    # (PokeRRT, 20 seeds) the median planning time was 18.0 s at 0.1, 10.3 s at 0.2. The goal
+    # sample ignores yaw (so does the goal region).
+    yaw_weight: 0.2
     # A node whose extension fails this many times in a row is no longer chosen as nearest.
     # 8: by then the node is most likely boxed in (against an obstacle, at the table edge or
     # beyond robot 1's reach), and further tries only spend simulations.

@@ -36,14 +36,17 @@ class PokeRRT(Planner):
         while not termination.should_stop(len(tree)):
             stats.iterations += 1
             target, is_goal = sampler.sample()
-            near = tree.nearest(target, position_only=is_goal)
+            near = tree.nearest(target, position_only=is_goal, towards_goal=is_goal)
             if near is None:
+                if is_goal and tree.active[:len(tree)].any():
+                    continue  # every node failed towards the goal: explore until one is added
                 break
             actions = self.candidate_actions(tree.nodes[near].pose, target, rng)
             weight = 0.0 if is_goal else self.settings.yaw_weight
             new = self.extend(tree, near, actions, lambda pose: distance(pose, target, weight),
                               problem, termination, stats)
-            tree.record_extension(near, new is not None, self.settings.max_extension_failures)
+            tree.record_extension(near, new is not None, self.settings.max_extension_failures,
+                                  towards_goal=is_goal)
             if new is not None and problem.goal.contains(tree.nodes[new].pose):
                 goal_nodes.append(new)
                 if stop_at_goal:

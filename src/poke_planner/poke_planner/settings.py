@@ -55,7 +55,7 @@ class PlannerSettings:
         'seed of the random generator; every request uses it, so the same request gives the same '
         'plan')
     yaw_weight: float = _setting(
-        0.1,
+        0.2,
         'weight of the yaw difference in the SE(2) distance sqrt(dx^2 + dy^2 + (w dyaw)^2) '
         '(m/rad)')
     sample_margin: float = _setting(

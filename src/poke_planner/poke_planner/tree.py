@@ -29,6 +29,7 @@ class PokeTree:
         self._xyz = np.empty((capacity, 3))
         self.active = np.zeros(capacity, dtype=bool)  # False: pruned from parent selection
         self.failures = np.zeros(capacity, dtype=int)  # consecutive failed extensions
+        self.goal_failed = np.zeros(capacity, dtype=bool)  # an extension towards the goal failed
         self._pokes = np.zeros(capacity, dtype=int)
         self.add(root, -1, None)
 
@@ -41,6 +42,7 @@ class PokeTree:
             self._xyz = np.concatenate([self._xyz, np.empty_like(self._xyz)])
             self.active = np.concatenate([self.active, np.zeros_like(self.active)])
             self.failures = np.concatenate([self.failures, np.zeros_like(self.failures)])
+            self.goal_failed = np.concatenate([self.goal_failed, np.zeros_like(self.goal_failed)])
             self._pokes = np.concatenate([self._pokes, np.zeros_like(self._pokes)])
         pokes = 0 if parent < 0 else self.nodes[parent].pokes + 1
         self.nodes.append(Node(pose, parent, action, pokes))
@@ -63,22 +65,35 @@ class PokeTree:
         weight = 0.0 if position_only else self.yaw_weight
         return distances_to(xyz[:, 0], xyz[:, 1], xyz[:, 2], target, weight)
 
-    def nearest(self, target: PlanarPose, position_only: bool = False) -> int | None:
-        """Index of the nearest active node (None when every node is inactive)."""
-        active = self.active[:len(self.nodes)]
-        if not active.any():
+    def nearest(self, target: PlanarPose, position_only: bool = False,
+                towards_goal: bool = False) -> int | None:
+        """Index of the nearest active node, for the goal sample (`towards_goal`) one whose
+        extension towards the goal never failed; None when there is none."""
+        usable = self.active[:len(self.nodes)]
+        if towards_goal:
+            usable = usable & ~self.goal_failed[:len(self.nodes)]
+        if not usable.any():
             return None
-        d = np.where(active, self.distances(target, position_only), np.inf)
+        d = np.where(usable, self.distances(target, position_only), np.inf)
         return int(np.argmin(d))
 
-    def record_extension(self, index: int, succeeded: bool, max_failures: int) -> None:
+    def record_extension(self, index: int, succeeded: bool, max_failures: int,
+                         towards_goal: bool = False) -> None:
         """Count consecutive failed extensions of node `index`; retire it after `max_failures`.
 
         A node pressed against a wall, or whose every poke drops the object, would otherwise
         be the nearest node for many samples and waste their simulations. The root is the
         only way out of a tight start (just past S5's divider, say): it gets four times the
         tries.
+
+        A node whose extension towards the goal fails is not offered to the goal sample
+        again. The nearest node to the goal is the frontier of the tree, and in S6 that is
+        where the arm can no longer strike towards the goal: without this, every goal sample
+        would retry it until it retired, and the nodes just behind it, from which a strike
+        can still reach the goal, would never get their turn.
         """
+        if towards_goal and not succeeded:
+            self.goal_failed[index] = True
         self.failures[index] = 0 if succeeded else self.failures[index] + 1
         if self.failures[index] >= max_failures * (4 if index == 0 else 1):
             self.active[index] = False

@@ -87,6 +87,23 @@ def test_nearest_uses_the_weighted_se2_distance_and_skips_inactive_nodes():
     assert tree.nearest(target) is None
 
 
+def test_a_node_that_failed_towards_the_goal_is_not_offered_to_the_goal_sample_again():
+    tree = PokeTree(PlanarPose(0.0, 0.0, 0.0), yaw_weight=0.1)
+    frontier = tree.add(PlanarPose(0.5, 0.0, 0.0), 0, None)
+    behind = tree.add(PlanarPose(0.4, 0.1, 0.0), 0, None)
+    goal = PlanarPose(0.6, 0.0, 0.0)
+    assert tree.nearest(goal, position_only=True, towards_goal=True) == frontier
+    tree.record_extension(frontier, False, max_failures=8, towards_goal=True)
+    assert tree.nearest(goal, position_only=True, towards_goal=True) == behind
+    assert tree.nearest(goal, position_only=True) == frontier  # still extends elsewhere
+    tree.record_extension(behind, False, max_failures=8)  # a failure towards another target
+    assert tree.nearest(goal, position_only=True, towards_goal=True) == behind
+    tree.record_extension(behind, False, max_failures=8, towards_goal=True)
+    tree.record_extension(0, False, max_failures=8, towards_goal=True)
+    assert tree.nearest(goal, position_only=True, towards_goal=True) is None
+    assert tree.active[:len(tree)].all()
+
+
 def test_path_extraction_picks_the_goal_node_with_fewest_pokes():
     tree = PokeTree(PlanarPose(0.0, 0.0, 0.0), yaw_weight=0.1)
     chain = 0
