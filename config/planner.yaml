@@ -108,10 +108,20 @@ planner_node:
     # its main engine; uniform samples only keep it exploring. 0.5: in S5 (10 trials each) a
     # median of 3.5 s against 5.9 s at 0.3, with 5.0 against 5.1 pokes.
     star_goal_bias: 0.5
-    # Time (s) spent after the first solution looking for plans with fewer pokes. 1.0 s: the
-    # informed search's first plan is rarely beaten later (in 10 S5 trials, never); it adds
-    # directly to every request's answer time.
-    refine_time_s: 1.0
-    # Rewiring radius as a fraction of the mean random-poke displacement. 0.25: nodes that
-    # close are interchangeable for the next poke, so the one needing more pokes is pruned.
-    rewire_radius_fraction: 0.25
+    # Longest time (s) spent after the first solution looking for plans with fewer pokes. The
+    # refinement stops sooner once the plan has no more pokes than the pokes-to-go map
+    # predicts from the start (OMPL's cost threshold, in pokes); in S1-S4 and S6 the first
+    # plan usually has that many already. S5's map predicts 3 pokes, which the search never
+    # reaches, so S5 pays the whole refinement: 2.0 s keeps its median planning time under
+    # 10 s (8.9 s in 20 trials) while lowering its pokes (4.90; 4.95 with 1 s).
+    refine_time_s: 2.0
+    # PokeRRT*'s goal bias while refining. 0.9: the refinement is a search for shorter ways
+    # to the goal, which the best-first goal expansion finds; in S6 (20 trials, 3 s of
+    # refinement) 5.05 pokes against 5.20 at star_goal_bias's 0.5.
+    refine_goal_bias: 0.9
+    # Rewiring radius as a fraction of the mean random-poke displacement: of two nodes that
+    # close the one needing more pokes is pruned. 0.2 (about 2 cm): against 0.25 in S6
+    # (20 trials) a median of 1.3 s and 5.00 pokes instead of 5.5 s and 5.05, because the
+    # launch band from which a strike reaches S6's goal is narrow and pruning 2.5 cm around
+    # a node removed poses that could get there; S5 plans more slowly (8.9 s against 6.7 s).
+    rewire_radius_fraction: 0.2

@@ -1,4 +1,10 @@
-"""PokeRRT (SPEC §6): a kinodynamic RRT over resting object poses with a simulator in the loop."""
+"""PokeRRT (SPEC §6): a kinodynamic RRT over resting object poses with a simulator in the loop.
+
+Two departures from SPEC §6, both for S6, where the goal lies beyond the arm's reach:
+uniform samples stay within robot 1's reach (`ConfigurationSampler`), and the goal sample's
+"nearest node" skips nodes whose extension towards the goal already failed
+(`PokeTree.record_extension`).
+"""
 from __future__ import annotations
 
 from collections.abc import Callable

@@ -118,16 +118,24 @@ class PokeRRTStar(PokeRRT):
         self.improve(search, deadline=math.inf, stop_at_goal=True)
         if search.goal_nodes:
             search.stats.initial_pokes = int(search.best)
+            start = problem.start
+            predicted = float(pokes_to_go.pokes_to_go(start.x, start.y, start.yaw))
             self.improve(search, termination.elapsed() + self.settings.refine_time_s,
-                         stop_at_goal=False)
+                         stop_at_goal=False,
+                         good_enough=predicted if math.isfinite(predicted) else 0.0)
         return self.result(search.tree, search.goal_nodes, termination, search.stats)
 
-    def improve(self, search: _Search, deadline: float, stop_at_goal: bool) -> None:
+    def improve(self, search: _Search, deadline: float, stop_at_goal: bool,
+                good_enough: float = 0.0) -> None:
         """Grow the tree towards plans with fewer pokes than the best so far until `deadline`
-        (or the first goal node, with `stop_at_goal`)."""
-        tree, termination = search.tree, search.termination
-        sampler = self.sampler(search.problem, search.rng, self.settings.star_goal_bias)
-        while termination.elapsed() < deadline and not termination.should_stop(len(tree)):
+        (or the first goal node, with `stop_at_goal`), or until the best plan has no more than
+        `good_enough` pokes (like OMPL's cost threshold: the refinement stops at the poke
+        model's prediction from the start, which search rarely beats)."""
+        tree, termination, settings = search.tree, search.termination, self.settings
+        goal_bias = settings.star_goal_bias if stop_at_goal else settings.refine_goal_bias
+        sampler = self.sampler(search.problem, search.rng, goal_bias)
+        while (termination.elapsed() < deadline and search.best > good_enough
+               and not termination.should_stop(len(tree))):
             search.stats.iterations += 1
             target, is_goal = sampler.sample()
             near = self.choose_parent(search, target, is_goal)

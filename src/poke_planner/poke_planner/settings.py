@@ -88,15 +88,19 @@ class PlannerSettings:
         'PokeRRT* only: probability that q_rand is the goal, in [0, 1]; its goal samples run '
         'the informed best-first expansion')
     refine_time_s: float = _setting(
-        1.0,
-        'PokeRRT* only: time spent after the first solution looking for fewer pokes (s)')
+        2.0,
+        'PokeRRT* only: longest time spent after the first solution looking for fewer pokes '
+        '(s); the search stops sooner once the plan has as few pokes as the poke model predicts')
+    refine_goal_bias: float = _setting(
+        0.9,
+        'PokeRRT* only: star_goal_bias while refining, in [0, 1]')
     rewire_radius_fraction: float = _setting(
-        0.25,
+        0.2,
         'PokeRRT* only: rewiring radius as a fraction of the mean random-poke displacement')
 
     def __post_init__(self) -> None:
         problems = []
-        for name in ('goal_bias', 'star_goal_bias'):
+        for name in ('goal_bias', 'star_goal_bias', 'refine_goal_bias'):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 problems.append(f'{name} must be in [0, 1], got {getattr(self, name)}')
         if not 0.0 < self.cone_half_angle_deg <= 90.0:
