@@ -576,6 +576,9 @@ def main(args: list[str] | None = None) -> int:
     except ParameterException as exc:
         rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {exc}')
         return 1
+    except RuntimeError:
+        if rclpy.ok():  # else a signal shut the context down as spin made its wait set
+            raise  # (rclpy raises RCLError then, not ExternalShutdownException)
     finally:
         if node is not None:
             node.destroy_node()

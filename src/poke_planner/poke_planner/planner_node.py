@@ -306,6 +306,9 @@ def main(args: list[str] | None = None) -> int:
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        if rclpy.ok():  # else a signal shut the context down as spin made its wait set
+            raise  # (rclpy raises RCLError then, not ExternalShutdownException)
     finally:
         if node is not None:
             node.destroy_node()

@@ -159,6 +159,9 @@ def main(args: list[str] | None = None) -> int:
     except (RecorderConfigError, BagWriterError) as exc:
         get_logger('recorder_node').error(str(exc))
         return 1
+    except RuntimeError:
+        if rclpy.ok():  # else a signal shut the context down as spin made its wait set
+            raise  # (rclpy raises RCLError then, not ExternalShutdownException)
     finally:
         if node is not None:
             # Subscriptions go first, so nothing writes during close(); and the closing log

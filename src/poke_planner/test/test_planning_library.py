@@ -186,6 +186,22 @@ def test_pokerrt_star_never_returns_more_pokes_than_its_pokerrt_tree():
         planner.close()
 
 
+def test_pokerrt_star_stops_refining_once_its_plan_has_the_predicted_pokes():
+    scenario = load_scenario('s1')
+    planner = make_planner('pokerrt_star', scenario, PlannerSettings(refine_time_s=120.0))
+    try:
+        problem = PlanningProblem.from_scenario(scenario)
+        _, pokes_to_go = planner.goal_maps(problem.goal)
+        start = problem.start
+        predicted = float(pokes_to_go.pokes_to_go(start.x, start.y, start.yaw))
+        result = planner.solve(problem, seed=0)
+    finally:
+        planner.close()
+    assert result.succeeded, result.reason
+    assert result.plan.num_pokes <= predicted
+    assert result.stats.planning_time_s < 60.0  # it did not refine for its whole 120 s
+
+
 def test_a_start_touching_an_obstacle_is_accepted_but_not_one_inside_it():
     scenario = load_scenario('s2')
     planner = make_planner('pokerrt', scenario)

@@ -348,6 +348,9 @@ def main(args: list[str] | None = None) -> int:
     except (ScenarioError, ParameterException) as exc:
         rclpy.logging.get_logger('sim_bridge_node').fatal(str(exc))
         return 1
+    except RuntimeError:
+        if rclpy.ok():  # else a signal shut the context down as spin made its wait set
+            raise  # (rclpy raises RCLError then, not ExternalShutdownException)
     finally:
         if node is not None:
             node.destroy_node()
