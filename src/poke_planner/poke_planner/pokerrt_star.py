@@ -1,7 +1,8 @@
 """PokeRRT* (journal version): an informed PokeRRT that keeps improving its plan's poke count.
 
 It grows one tree of simulated resting poses, like PokeRRT, and after the first solution goes
-on for `refine_time_s`, returning the plan with the fewest pokes. What it adds:
+on for up to `refine_time_s` (less once the plan has as few pokes as the poke model predicts
+from the start), returning the plan with the fewest pokes. What it adds:
 - Δq proposals: the random-poke data set predicts q'_new = q_near ⊕ Δq for each of its pokes
   (a poke's displacement in the object's frame barely depends on where the object rests:
   3 mm median error on 10 cm pokes), the strike speed map says which of them the arm can make
