@@ -124,4 +124,6 @@ planner_node:
     # (20 trials) a median of 1.3 s and 5.00 pokes instead of 5.5 s and 5.05, because the
     # launch band from which a strike reaches S6's goal is narrow and pruning 2.5 cm around
     # a node removed poses that could get there; S5 plans more slowly (8.9 s against 6.7 s).
+    # The whole stack under disturbance succeeded in S6 in 1 of 5 trials at 0.2 and 3 of 5
+    # at 0.25: too few trials to tell apart, but worth watching (README, Benchmarks).
     rewire_radius_fraction: 0.2
