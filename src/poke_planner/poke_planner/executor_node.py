@@ -76,6 +76,7 @@ from poke_interfaces_py.names import (
 )
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.scenario import GoalRegion
+from poke_interfaces_py.spinning import spin_until_shutdown
 from poke_interfaces_py.strike_interface import (
     final_pose_of, strike_id_of, strike_state_of, strike_to_msg,
 )
@@ -568,17 +569,12 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = ExecutorNode()
-        executor = MultiThreadedExecutor(num_threads=NUM_THREADS)
-        executor.add_node(node)
-        executor.spin()
+        spin_until_shutdown(node, MultiThreadedExecutor(num_threads=NUM_THREADS))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ParameterException as exc:
         rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {exc}')
         return 1
-    except RuntimeError:
-        if rclpy.ok():  # else a signal shut the context down as spin made its wait set
-            raise  # (rclpy raises RCLError then, not ExternalShutdownException)
     finally:
         if node is not None:
             node.destroy_node()

@@ -64,6 +64,7 @@ from poke_interfaces_py.names import (
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.scenario import GoalRegion, Scenario
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
+from poke_interfaces_py.spinning import spin_until_shutdown
 from poke_interfaces_py.validation import (
     ContractError, validate_pose_stamped, validate_tolerance,
 )
@@ -298,17 +299,12 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = PlannerNode()
-        executor = MultiThreadedExecutor(num_threads=NUM_THREADS)
-        executor.add_node(node)
-        executor.spin()
+        spin_until_shutdown(node, MultiThreadedExecutor(num_threads=NUM_THREADS))
     except ConfigurationError as exc:
         rclpy.logging.get_logger(NODE_NAME).error(f'cannot start: {exc}')
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
-        if rclpy.ok():  # else a signal shut the context down as spin made its wait set
-            raise  # (rclpy raises RCLError then, not ExternalShutdownException)
     finally:
         if node is not None:
             node.destroy_node()

@@ -36,6 +36,7 @@ from visualization_msgs.msg import MarkerArray
 
 from poke_interfaces_py import names
 from poke_interfaces_py.qos import qos_for
+from poke_interfaces_py.spinning import spin_until_shutdown
 from poke_planner.bag_writer import BagWriter, BagWriterError
 
 TOPIC_TYPES: dict[str, type] = {
@@ -153,15 +154,12 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = RecorderNode()
-        rclpy.spin(node)
+        spin_until_shutdown(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (RecorderConfigError, BagWriterError) as exc:
         get_logger('recorder_node').error(str(exc))
         return 1
-    except RuntimeError:
-        if rclpy.ok():  # else a signal shut the context down as spin made its wait set
-            raise  # (rclpy raises RCLError then, not ExternalShutdownException)
     finally:
         if node is not None:
             # Subscriptions go first, so nothing writes during close(); and the closing log

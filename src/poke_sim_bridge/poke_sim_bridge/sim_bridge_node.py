@@ -44,6 +44,7 @@ from poke_interfaces_py.names import (
 )
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
+from poke_interfaces_py.spinning import spin_until_shutdown
 from poke_interfaces_py.strike_interface import msg_to_strike, strike_status
 from poke_interfaces_py.validation import ContractError
 from poke_sim_bridge.disturbance import (
@@ -342,15 +343,12 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = SimBridgeNode()
-        rclpy.spin(node, executor=MultiThreadedExecutor())
+        spin_until_shutdown(node, MultiThreadedExecutor())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ScenarioError, ParameterException) as exc:
         rclpy.logging.get_logger('sim_bridge_node').fatal(str(exc))
         return 1
-    except RuntimeError:
-        if rclpy.ok():  # else a signal shut the context down as spin made its wait set
-            raise  # (rclpy raises RCLError then, not ExternalShutdownException)
     finally:
         if node is not None:
             node.destroy_node()
