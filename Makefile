@@ -45,14 +45,14 @@ clean:
 	rm -rf build install log
 
 bench-planner: build
-	$(RUN) python -m poke_planner.benchmark --trials $(TRIALS) --scenarios $(SCENARIOS) --planners $(PLANNERS)
+	$(RUN) python -m poke_planner.tools.planner_benchmark --trials $(TRIALS) --scenarios $(SCENARIOS) --planners $(PLANNERS)
 
 # One recorded goal on the whole stack; SCENARIO=s3 (four obstacles) unless given.
 demo: build
-	$(RUN) python -m poke_planner.demo_runner --scenario $(SCENARIO)
+	$(RUN) python -m poke_planner.tools.demo --scenario $(SCENARIO)
 
 # The whole stack, disturbance on, TRIALS goals per scenario (5 unless given on the command
 # line or in the environment; the 20 above is bench-planner's default).
 bench-stack: TRIALS := $(if $(filter file,$(origin TRIALS)),5,$(TRIALS))
 bench-stack: build
-	$(RUN) python -m poke_planner.stack_benchmark --trials $(TRIALS) --scenarios $(SCENARIOS)
+	$(RUN) python -m poke_planner.tools.stack_benchmark --trials $(TRIALS) --scenarios $(SCENARIOS)

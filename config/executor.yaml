@@ -1,9 +1,9 @@
 # Parameters of executor_node (ros2 run poke_planner executor_node --ros-args --params-file
 # config/executor.yaml). Every parameter is read once at start-up and is read-only afterwards:
 # restart the node to change one. A value of the wrong type or outside its range stops the
-# node with an error naming it. Types are strict (ROS parameters): write floats with a
-# decimal point (600.0, not 600). The defaults below are those of
-# poke_planner.executor_node.ExecutorParameters; a test keeps the two in step.
+# node with an error naming it; a number parameter also takes an integer (600 means 600.0).
+# The defaults below are those of poke_planner.nodes.executor_node.ExecutorParameters; a
+# test keeps the two in step.
 executor_node:
   ros__parameters:
     # --- closed loop (SPEC §6) ------------------------------------------------------------

@@ -2,7 +2,8 @@
 # config/planner.yaml). Every parameter is read once at start-up and is read-only afterwards:
 # restart the node to change one. A bad value stops the node with an error naming it.
 # A number parameter also takes an integer (-p time_budget_s:=30 means 30.0).
-# The planner settings below are the defaults of poke_planner.settings.PlannerSettings; a test
+# The planner settings below are the defaults of poke_planner.planning.settings.PlannerSettings,
+# whose fields also carry each parameter's range (`ros2 param describe`); a test
 # keeps the two in step.
 planner_node:
   ros__parameters:

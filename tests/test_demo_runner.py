@@ -1,10 +1,14 @@
-"""The demo end to end: `python -m poke_planner.demo_runner` on s1 with the sim at full speed.
+"""The demo end to end: `python -m poke_planner.tools.demo` on s1 with the sim at full speed.
 
 It runs the installed stack (recorder, sim bridge, planner, executor) in its own process,
 exactly as `make demo` does, and checks the run directory and the printed result.
 """
 import subprocess
 import sys
+
+import pytest
+
+pytestmark = pytest.mark.stack
 
 DEMO_TIMEOUT_S = 240.0
 """Bound on the whole demo; s1 plans in about a second and strikes run unpaced."""
@@ -13,7 +17,7 @@ DEMO_TIMEOUT_S = 240.0
 def test_demo_runner_succeeds_on_s1_and_leaves_a_bag_and_a_report(tmp_path):
     runs_dir = tmp_path / 'runs'
     done = subprocess.run(
-        [sys.executable, '-m', 'poke_planner.demo_runner', '--scenario', 's1',
+        [sys.executable, '-m', 'poke_planner.tools.demo', '--scenario', 's1',
          '--runs-dir', str(runs_dir), '--real-time-factor', '0', '--timeout', '180'],
         capture_output=True, text=True, timeout=DEMO_TIMEOUT_S)
     output = done.stdout + done.stderr

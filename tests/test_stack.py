@@ -2,7 +2,7 @@
 
 sim_bridge_node, planner_node and executor_node run as installed executables with the
 config/ parameter files (see conftest.py: the `stack` and `start_stack` fixtures are
-`StackHarness` objects). Most tests share one s1 stack and start from
+`StackClient`s, the client of `make demo` and `make bench-stack`). Most tests share one s1 stack and start from
 the scenario start (`reset_sim`); s5 and the disturbed run have stacks of their own.
 """
 from __future__ import annotations
@@ -26,9 +26,13 @@ from poke_interfaces_py.names import (
     EXECUTOR_STATUS_KEYS, EXECUTOR_STATUS_TOPIC, GOAL_TOPIC, OBJECT_POSE_TOPIC,
     PLANNER_PATH_TOPIC, PLANNER_POKE_SEQUENCE_TOPIC,
 )
-from poke_planner.bag_writer import TYPESTORE
-from poke_planner.executor_node import CANCELED_REASON, PREEMPTED_REASON, ExecutorParameters
-from poke_planner.stack_launcher import NodeSpec, Stack, wait_for
+from poke_interfaces_py.reasons import GOAL_CANCELED as CANCELED_REASON
+from poke_interfaces_py.reasons import GOAL_PREEMPTED as PREEMPTED_REASON
+from poke_planner.nodes.executor_node import ExecutorParameters
+from poke_planner.recording.bag_writer import TYPESTORE
+from poke_planner.tools.launcher import NodeSpec, Stack, wait_for
+
+pytestmark = pytest.mark.stack
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 

@@ -20,10 +20,10 @@ setup(
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={'console_scripts': [
-        'planner_node = poke_planner.planner_node:main',
-        'executor_node = poke_planner.executor_node:main',
-        'recorder_node = poke_planner.recorder_node:main',
-        'run_report = poke_planner.run_report:main',
-        'demo_runner = poke_planner.demo_runner:main',
+        'planner_node = poke_planner.nodes.planner_node:main',
+        'executor_node = poke_planner.nodes.executor_node:main',
+        'recorder_node = poke_planner.nodes.recorder_node:main',
+        'run_report = poke_planner.recording.run_report:main',
+        'demo_runner = poke_planner.tools.demo:main',
     ]},
 )

@@ -29,11 +29,11 @@ _EXPORTS = {
         'pose_stamped_to_planar_pose', 'plan_to_path', 'path_to_poses',
         'plan_to_poke_sequence', 'poke_sequence_to_actions', 'status_to_diagnostic',
         'diagnostic_to_status', 'planner_status', 'executor_status', 'float_value',
-        'int_value', 'stamp_to_ns', 'ns_to_stamp',
+        'int_value', 'bool_value', 'stamp_to_ns', 'ns_to_stamp',
     ),
     'strike_interface': (
         'strike_to_msg', 'msg_to_strike', 'strike_status', 'strike_id_of', 'strike_state_of',
-        'final_pose_of',
+        'final_pose_of', 'refused_status', 'refusal_of', 'StrikeRefusal',
     ),
 }
 _MODULE_OF = {name: module for module, exported in _EXPORTS.items() for name in exported}

@@ -201,9 +201,12 @@ def _decode_poke(k: int, point: MultiDOFJointTrajectoryPoint) -> PokeAction:
 # --- status reports -----------------------------------------------------------------------
 
 def format_value(value: object) -> str:
-    """A status value as text: enums by value, integers in decimal, floats by repr()."""
+    """A status value as text: enums by value, booleans as 'true'/'false', integers in
+    decimal, floats by repr()."""
     if isinstance(value, enum.Enum):
         return str(value.value)
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
     if isinstance(value, numbers.Integral):
         return str(int(value))
     if isinstance(value, numbers.Real):
@@ -249,6 +252,15 @@ def float_value(status: Status, key: str) -> float:
 def int_value(status: Status, key: str) -> int:
     """values[key] of `status` as an int; ContractError if missing or not an integer."""
     return _parse_value(status, key, int, 'an integer')
+
+
+def bool_value(status: Status, key: str) -> bool:
+    """values[key] of `status` as a bool ('true' or 'false'); ContractError otherwise."""
+    text = status.values.get(key)
+    if text not in ('true', 'false'):
+        raise ContractError(f"status '{status.name}' value '{key}' = {text!r} is not "
+                            "'true' or 'false'")
+    return text == 'true'
 
 
 def _parse_value(status: Status, key: str, kind: type, noun: str) -> object:

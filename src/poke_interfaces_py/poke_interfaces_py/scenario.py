@@ -11,31 +11,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from poke_interfaces_py.domain import PlanarPose, Vec2
-
-
-def rectangle_corners(center: Vec2, size_xy: tuple[float, float], yaw: float) -> list[Vec2]:
-    """Corners of a rectangle of full size `size_xy` rotated by `yaw` about `center`, CCW."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    hx, hy = size_xy[0] / 2.0, size_xy[1] / 2.0
-    return [(center[0] + c * dx - s * dy, center[1] + s * dx + c * dy)
-            for dx, dy in ((hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy))]
-
-
-def convex_polygons_overlap(a: Sequence[Vec2], b: Sequence[Vec2], eps: float = 1e-9) -> bool:
-    """True if two convex polygons share interior area (touching edges do not count).
-
-    Separating-axis test: the polygons are disjoint iff their projections onto some edge
-    normal of either polygon do not overlap. Exact for footprints (oriented rectangles).
-    """
-    for poly in (a, b):
-        for i, (x0, y0) in enumerate(poly):
-            x1, y1 = poly[(i + 1) % len(poly)]
-            nx, ny = y0 - y1, x1 - x0
-            pa = [nx * x + ny * y for x, y in a]
-            pb = [nx * x + ny * y for x, y in b]
-            if max(pa) <= min(pb) + eps or max(pb) <= min(pa) + eps:
-                return False
-    return True
+from poke_interfaces_py.geometry import convex_polygons_overlap, rectangle_corners
 
 
 @dataclass(frozen=True)

@@ -11,18 +11,19 @@ every strike a new, increasing stamp.
 Strike status, driver -> executor, on STRIKE_STATUS_TOPIC (`/poke_sim/strike_status`, QoS
 `STATUS`): diagnostic_msgs/DiagnosticStatus with name 'poke_strike', message = a StrikeState
 value, level OK (WARN for REFUSED, ERROR for FAILED) and values `strike_id`, `state`,
-`reason`; a DONE status may add `object_x`, `object_y`, `object_yaw`, the object's resting
-pose in `world` if the driver observes it.
+`reason`; a REFUSED status adds `refusal`, a `StrikeRefusal` word that code decides on
+(`reason` is for people); a DONE status may add `object_x`, `object_y`, `object_yaw`, the
+object's resting pose in `world` if the driver observes it.
 
 What a driver must do for every strike message it receives, publishing each status once:
 1. strike_id = stamp_to_ns(msg.header.stamp). Decode with `msg_to_strike`; if that raises
-   ContractError, answer REFUSED with the error's text as reason and stop.
-2. If a strike is in progress, answer REFUSED 'busy'. If strike_id was seen before, answer
-   REFUSED 'duplicate strike_id'.
+   ContractError, answer REFUSED MALFORMED with the error's text as reason and stop.
+2. If a strike is in progress, answer REFUSED BUSY. If strike_id was seen before, answer
+   REFUSED DUPLICATE.
 3. If the arm cannot reach the striking or the contact point (no collision-free IK), answer
-   REFUSED 'unreachable'; if the strike needs joint velocities beyond the limits, answer
-   REFUSED 'joint velocity limits'. A reason may continue after a colon with detail, for
-   example 'unreachable: no IK solution at the striking point'.
+   REFUSED UNREACHABLE; if the strike needs joint velocities beyond the limits, answer
+   REFUSED JOINT_VELOCITY_LIMITS. The reason says so in words, with detail, for example
+   'unreachable: no IK solution at the striking point'.
 4. Otherwise answer ACCEPTED at once, then MOVING (going to the striking point), STRIKING
    (moving from the striking point through the contact point at the commanded speed),
    RETRACTING (backing away from the object), and DONE when the arm is clear and the object
@@ -38,6 +39,8 @@ and treats a missing ACCEPTED/REFUSED or terminal status within its timeouts as 
 """
 from __future__ import annotations
 
+import enum
+
 from builtin_interfaces.msg import Time
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -50,6 +53,16 @@ from poke_interfaces_py.names import STRIKE_FINAL_POSE_KEYS, STRIKE_STATUS_NAME
 from poke_interfaces_py.validation import ContractError, check_finite
 
 _STRIKE_LEVELS = {StrikeState.REFUSED: Level.WARN, StrikeState.FAILED: Level.ERROR}
+
+
+class StrikeRefusal(str, enum.Enum):
+    """Why a driver refused a strike (the `refusal` value of a REFUSED status)."""
+
+    MALFORMED = 'MALFORMED'
+    BUSY = 'BUSY'
+    DUPLICATE = 'DUPLICATE'
+    UNREACHABLE = 'UNREACHABLE'
+    JOINT_VELOCITY_LIMITS = 'JOINT_VELOCITY_LIMITS'
 
 
 def strike_to_msg(action: PokeAction, stamp: Time) -> MultiDOFJointTrajectory:
@@ -78,6 +91,12 @@ def strike_status(strike_id: int, state: StrikeState, reason: str,
                        values)
 
 
+def refused_status(strike_id: int, refusal: StrikeRefusal, reason: str) -> Status:
+    """The REFUSED status of a strike, with its `refusal` word and a reason for people."""
+    return strike_status(strike_id, StrikeState.REFUSED, reason,
+                         refusal=StrikeRefusal(refusal))
+
+
 def _check_strike_status(status: Status) -> None:
     if status.name != STRIKE_STATUS_NAME:
         raise ContractError(f"status '{status.name}' is not a '{STRIKE_STATUS_NAME}' status")
@@ -96,6 +115,17 @@ def strike_state_of(status: Status) -> StrikeState:
         return StrikeState(status.message)
     except ValueError:
         raise ContractError(f"'{status.message}' is not a strike state") from None
+
+
+def refusal_of(status: Status) -> StrikeRefusal:
+    """Why a REFUSED strike status refused; ContractError if it does not say, in the vocabulary."""
+    _check_strike_status(status)
+    word = status.values.get('refusal')
+    try:
+        return StrikeRefusal(word)
+    except ValueError:
+        raise ContractError(f"refusal {word!r} of a REFUSED strike status is not one of "
+                            f"{', '.join(r.value for r in StrikeRefusal)}") from None
 
 
 def final_pose_of(status: Status) -> PlanarPose | None:

@@ -3,66 +3,30 @@ import math
 
 import numpy as np
 import pytest
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Quaternion
 from nav_msgs.msg import Path
-from rclpy.serialization import deserialize_message, serialize_message
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from poke_interfaces_py.conversions import (
-    POKE_JOINT_NAMES, diagnostic_to_status, executor_status, float_value, format_value,
-    int_value, ns_to_stamp, path_to_poses, plan_to_path, plan_to_poke_sequence,
+    POKE_JOINT_NAMES, bool_value, diagnostic_to_status, executor_status, float_value,
+    format_value, int_value, ns_to_stamp, path_to_poses, plan_to_path, plan_to_poke_sequence,
     planar_pose_to_pose_stamped, planner_status, poke_sequence_to_actions,
     pose_stamped_to_planar_pose, quaternion_to_yaw, stamp_to_ns, status_to_diagnostic,
     yaw_to_quaternion,
 )
 from poke_interfaces_py.domain import (
-    ExecutorState, Level, PlanarPose, PlanResult, PokeAction, PokePlan, Status, StrikeState,
+    ExecutorState, Level, PlanarPose, PlanResult, PokeAction, PokePlan, Status,
 )
 from poke_interfaces_py.names import EXECUTOR_STATUS_KEYS, PLANNER_STATUS_KEYS
-from poke_interfaces_py.strike_interface import (
-    final_pose_of, msg_to_strike, strike_id_of, strike_state_of, strike_status, strike_to_msg,
-)
 from poke_interfaces_py.validation import ContractError
 
-STAMP = Time(sec=1_700_000_000, nanosec=123_456_789)
-HALF_HEIGHT = 0.025
-YAWS = [0.0, 0.3, -1.2, math.pi / 2, math.pi - 1e-12, -math.pi + 1e-12, -math.pi, 3.0, -3.1]
+from conversion_samples import (
+    HALF_HEIGHT, STAMP, YAWS, assert_action_close, assert_pose_close, cdr_round_trip,
+    sample_plan,
+)
 
-
-def _action(cx, cy, normal_yaw, speed, d_extend=0.05, height=0.02) -> PokeAction:
-    n = (math.cos(normal_yaw), math.sin(normal_yaw))
-    return PokeAction(contact_point=(cx, cy), normal=n,
-                      striking_point=(cx + d_extend * n[0], cy + d_extend * n[1]),
-                      speed=speed, height=height)
-
-
-def _plan() -> PokePlan:
-    actions = (_action(0.30, 0.10, math.pi, 0.3), _action(0.52, -0.04, -math.pi / 2, 0.75),
-               _action(0.61, 0.20, 2.9, 1.0))
-    poses = (PlanarPose(0.35, 0.10, 0.0), PlanarPose(0.55, 0.0, math.pi - 1e-9),
-             PlanarPose(0.60, 0.25, -math.pi), PlanarPose(0.70, 0.31, -3.0))
-    return PokePlan(actions, poses)
-
-
-def _assert_pose_close(actual: PlanarPose, expected: PlanarPose) -> None:
-    assert (actual.x, actual.y) == (expected.x, expected.y)
-    assert actual.yaw_error_to(expected) == pytest.approx(0.0, abs=1e-12)
-    assert -math.pi <= actual.yaw < math.pi
-
-
-def _assert_action_close(actual: PokeAction, expected: PokeAction) -> None:
-    assert actual.contact_point == expected.contact_point
-    assert actual.striking_point == expected.striking_point
-    assert actual.normal == pytest.approx(expected.normal, abs=1e-12)
-    assert actual.speed == pytest.approx(expected.speed, rel=1e-12)
-    assert actual.height == expected.height
-
-
-def _cdr_round_trip(msg):
-    return deserialize_message(serialize_message(msg), type(msg))
-
+pytestmark = pytest.mark.unit
 
 # --- time ---------------------------------------------------------------------------------
 
@@ -111,8 +75,8 @@ def test_pose_stamped_round_trip(yaw):
     assert msg.header.frame_id == 'world'
     assert stamp_to_ns(msg.header.stamp) == stamp_to_ns(STAMP)
     assert msg.pose.position.z == HALF_HEIGHT
-    _assert_pose_close(pose_stamped_to_planar_pose(msg), pose)
-    _assert_pose_close(pose_stamped_to_planar_pose(_cdr_round_trip(msg)), pose)
+    assert_pose_close(pose_stamped_to_planar_pose(msg), pose)
+    assert_pose_close(pose_stamped_to_planar_pose(cdr_round_trip(msg)), pose)
 
 
 def test_pose_stamped_other_frame_and_numpy_input():
@@ -131,7 +95,7 @@ def test_pose_decoding_does_not_validate():
 # --- paths --------------------------------------------------------------------------------
 
 def test_path_round_trip():
-    plan = _plan()
+    plan = sample_plan()
     path = plan_to_path(plan, STAMP, HALF_HEIGHT)
     assert path.header.frame_id == 'world'
     assert len(path.poses) == plan.num_pokes + 1
@@ -139,14 +103,14 @@ def test_path_round_trip():
         assert stamped.header.frame_id == 'world'
         assert stamp_to_ns(stamped.header.stamp) == stamp_to_ns(STAMP)
         assert stamped.pose.position.z == HALF_HEIGHT
-    for decoded in (path_to_poses(path), path_to_poses(_cdr_round_trip(path))):
+    for decoded in (path_to_poses(path), path_to_poses(cdr_round_trip(path))):
         assert len(decoded) == len(plan.poses)
         for actual, expected in zip(decoded, plan.poses):
-            _assert_pose_close(actual, expected)
+            assert_pose_close(actual, expected)
 
 
 def test_path_headers_do_not_alias_each_other():
-    path = plan_to_path(_plan(), STAMP, HALF_HEIGHT)
+    path = plan_to_path(sample_plan(), STAMP, HALF_HEIGHT)
     path.poses[0].header.stamp.sec = 7
     assert path.header.stamp.sec == STAMP.sec
     assert path.poses[1].header.stamp.sec == STAMP.sec
@@ -160,7 +124,7 @@ def test_empty_path_decodes_to_nothing():
 # --- poke sequences -----------------------------------------------------------------------
 
 def test_poke_sequence_encoding_is_exact():
-    plan = _plan()
+    plan = sample_plan()
     msg = plan_to_poke_sequence(plan, STAMP)
     assert msg.header.frame_id == 'world'
     assert stamp_to_ns(msg.header.stamp) == stamp_to_ns(STAMP)
@@ -184,13 +148,13 @@ def test_poke_sequence_encoding_is_exact():
 
 
 def test_poke_sequence_round_trip():
-    plan = _plan()
+    plan = sample_plan()
     msg = plan_to_poke_sequence(plan, STAMP)
     for decoded in (poke_sequence_to_actions(msg),
-                    poke_sequence_to_actions(_cdr_round_trip(msg))):
+                    poke_sequence_to_actions(cdr_round_trip(msg))):
         assert len(decoded) == plan.num_pokes
         for actual, expected in zip(decoded, plan.actions):
-            _assert_action_close(actual, expected)
+            assert_action_close(actual, expected)
 
 
 def test_poke_sequence_normalises_a_non_unit_normal():
@@ -203,7 +167,7 @@ def test_poke_sequence_normalises_a_non_unit_normal():
 
 
 def test_path_and_poke_sequence_share_their_stamp():
-    plan = _plan()
+    plan = sample_plan()
     path, sequence = plan_to_path(plan, STAMP, HALF_HEIGHT), plan_to_poke_sequence(plan, STAMP)
     assert stamp_to_ns(path.header.stamp) == stamp_to_ns(sequence.header.stamp)
 
@@ -232,7 +196,7 @@ def _map_velocities(k, fn):
 
 
 def _mutated(mutate):
-    msg = plan_to_poke_sequence(_plan(), STAMP)
+    msg = plan_to_poke_sequence(sample_plan(), STAMP)
     mutate(msg)
     return msg
 
@@ -288,7 +252,7 @@ def test_status_diagnostic_round_trip():
     assert msg.level == b'\x02'
     assert [(kv.key, kv.value) for kv in msg.values] == list(status.values.items())
     assert diagnostic_to_status(msg) == status
-    assert diagnostic_to_status(_cdr_round_trip(msg)) == status
+    assert diagnostic_to_status(cdr_round_trip(msg)) == status
 
 
 @pytest.mark.parametrize('level', list(Level))
@@ -296,7 +260,7 @@ def test_every_level_round_trips(level):
     msg = status_to_diagnostic(Status('n', 'm', level))
     assert isinstance(msg.level, bytes) and msg.level == bytes([level.value])
     assert msg.level == getattr(DiagnosticStatus, level.name)
-    assert diagnostic_to_status(_cdr_round_trip(msg)).level is level
+    assert diagnostic_to_status(cdr_round_trip(msg)).level is level
 
 
 def test_integer_level_is_accepted():
@@ -363,7 +327,7 @@ def test_executor_status(state):
     assert tuple(status.values)[:len(EXECUTOR_STATUS_KEYS)] == EXECUTOR_STATUS_KEYS
     assert status.values['state'] == state.value
     assert status.values['goal_id'] == '7'
-    decoded = diagnostic_to_status(_cdr_round_trip(status_to_diagnostic(status)))
+    decoded = diagnostic_to_status(cdr_round_trip(status_to_diagnostic(status)))
     assert decoded == status
     assert [int_value(decoded, k) for k in ('pokes_executed', 'replans')] == [3, 1]
     assert [float_value(decoded, k) for k in EXECUTOR_STATUS_KEYS[4:]] == [0.5, 12.25, 0.0125, 0.1]
@@ -385,73 +349,12 @@ def test_value_parsing_errors():
         float_value(status, 'reason')
 
 
-# --- strike seam --------------------------------------------------------------------------
-
-def test_strike_round_trip():
-    action = _plan().actions[1]
-    msg = strike_to_msg(action, STAMP)
-    assert len(msg.points) == 1
-    assert list(msg.joint_names) == list(POKE_JOINT_NAMES)
-    for decoded_msg in (msg, _cdr_round_trip(msg)):
-        strike_id, decoded = msg_to_strike(decoded_msg)
-        assert strike_id == 1_700_000_000_123_456_789
-        _assert_action_close(decoded, action)
-
-
-def test_strike_must_carry_exactly_one_poke():
-    with pytest.raises(ContractError, match='exactly one poke, this one 3'):
-        msg_to_strike(plan_to_poke_sequence(_plan(), STAMP))
-    with pytest.raises(ContractError, match='exactly one poke, this one 0'):
-        msg_to_strike(plan_to_poke_sequence(PokePlan((), (PlanarPose(0, 0, 0),)), STAMP))
-
-
-def test_malformed_strike_is_rejected():
-    msg = strike_to_msg(_plan().actions[0], STAMP)
-    msg.points[0].velocities[0].linear.x = math.nan
-    with pytest.raises(ContractError, match='poke 0 striking_point velocity'):
-        msg_to_strike(msg)
-
-
-_EXPECTED_STRIKE_LEVEL = {StrikeState.REFUSED: Level.WARN, StrikeState.FAILED: Level.ERROR}
-
-
-@pytest.mark.parametrize('state', list(StrikeState))
-def test_strike_status(state):
-    status = strike_status(1_700_000_000_123_456_789, state, 'why', arm='panda_1')
-    assert status.name == 'poke_strike'
-    assert status.message == state.value
-    assert status.level is _EXPECTED_STRIKE_LEVEL.get(state, Level.OK)
-    assert status.values == {'strike_id': '1700000000123456789', 'state': state.value,
-                             'reason': 'why', 'arm': 'panda_1'}
-    decoded = diagnostic_to_status(_cdr_round_trip(status_to_diagnostic(status)))
-    assert strike_id_of(decoded) == 1_700_000_000_123_456_789
-    assert strike_state_of(decoded) is state
-    assert final_pose_of(decoded) is None
-
-
-def test_done_strike_reports_final_pose():
-    final = PlanarPose(0.61, -0.2, -math.pi)
-    status = strike_status(5, StrikeState.DONE, '', final_pose=final)
-    assert tuple(status.values) == ('strike_id', 'state', 'reason',
-                                    'object_x', 'object_y', 'object_yaw')
-    assert final_pose_of(diagnostic_to_status(status_to_diagnostic(status))) == final
-
-
-def test_partial_or_bad_final_pose_is_rejected():
-    status = strike_status(5, StrikeState.DONE, '', object_x=0.1)
-    with pytest.raises(ContractError, match="no value 'object_y'"):
-        final_pose_of(status)
-    status = strike_status(5, StrikeState.DONE, '', final_pose=PlanarPose(math.nan, 0.0, 0.0))
-    with pytest.raises(ContractError, match='final object pose contains NaN or inf'):
-        final_pose_of(status)
-
-
-def test_strike_status_parsing_errors():
-    other = planner_status(PlanResult.SUCCESS, 'ok', 0.1, 1, 1)
-    for parse in (strike_id_of, strike_state_of, final_pose_of):
-        with pytest.raises(ContractError, match="'poke_planner' is not a 'poke_strike' status"):
-            parse(other)
-    with pytest.raises(ContractError, match="'WAITING' is not a strike state"):
-        strike_state_of(Status('poke_strike', 'WAITING', values={'strike_id': '1'}))
-    with pytest.raises(ContractError, match="has no value 'strike_id'"):
-        strike_id_of(Status('poke_strike', 'DONE'))
+def test_booleans_travel_as_true_and_false():
+    status = planner_status(PlanResult.INVALID_REQUEST, 'busy', 0.0, 0, 0, busy=True)
+    assert status.values['busy'] == 'true'
+    decoded = diagnostic_to_status(cdr_round_trip(status_to_diagnostic(status)))
+    assert bool_value(decoded, 'busy') is True
+    assert bool_value(planner_status(PlanResult.SUCCESS, 'ok', 0.1, 1, 1, busy=False),
+                      'busy') is False
+    with pytest.raises(ContractError, match="value 'busy' = None is not 'true' or 'false'"):
+        bool_value(planner_status(PlanResult.SUCCESS, 'ok', 0.1, 1, 1), 'busy')

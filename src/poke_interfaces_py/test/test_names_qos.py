@@ -8,6 +8,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
 import poke_interfaces_py
 from poke_interfaces_py import names, qos
 
+pytestmark = pytest.mark.unit
+
 SPEC_NAMES = {
     'GOAL_TOPIC': '/poke/goal',
     'OBJECT_POSE_TOPIC': '/poke/object_pose',

@@ -14,6 +14,8 @@ from poke_interfaces_py.scenario import Divider, Scenario, Table
 from poke_interfaces_py.scenario_loader import (ScenarioError, config_dir, load_scenario,
                                                 scenario_names)
 
+pytestmark = pytest.mark.unit
+
 WORKSPACE_CONFIG = Path(__file__).resolve().parents[3] / 'config'
 NAMES = [f's{i}' for i in range(1, 7)]
 GRIPPER_OPENING = 0.10

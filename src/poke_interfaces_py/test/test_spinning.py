@@ -8,6 +8,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from poke_interfaces_py.spinning import spin_until_shutdown
 
+pytestmark = pytest.mark.unit
+
 
 class RacingExecutor(SingleThreadedExecutor):
     """Fails its first spin_once the way rclpy does when a signal shuts the context down

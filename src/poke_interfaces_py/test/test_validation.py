@@ -12,6 +12,8 @@ from poke_interfaces_py.validation import (
     validate_tolerance,
 )
 
+pytestmark = pytest.mark.unit
+
 
 def _pose_msg(x=0.4, y=-0.1, yaw=1.0, frame_id='world') -> PoseStamped:
     return planar_pose_to_pose_stamped(PlanarPose(x, y, yaw), Time(sec=3), 0.025, frame_id)

@@ -1,12 +1,16 @@
-"""The executor's decisions (poke_planner.execution), driven with a hand-made plan and clock."""
+"""The executor's decisions (poke_planner.execution.goal_run), driven with a hand-made plan and clock."""
 import math
 
 import pytest
 
 from poke_interfaces_py.domain import ExecutorState, PlanarPose, PokeAction, PokePlan
 from poke_interfaces_py.scenario import GoalRegion
-from poke_sim_bridge.contour import reanchor
-from poke_planner.execution import ExecutionPolicy, ExecutionReport, GoalRun, TrackingError
+from poke_interfaces_py.geometry import reanchor
+from poke_planner.execution.goal_run import GoalRun
+from poke_planner.execution.policy import ExecutionPolicy, TrackingError
+from poke_planner.execution.report import ExecutionReport
+
+pytestmark = pytest.mark.unit
 
 GOAL = GoalRegion((0.80, 0.10), 0.05)
 START = PlanarPose(0.40, -0.05, 0.0)

@@ -8,8 +8,10 @@ from visualization_msgs.msg import Marker
 from poke_interfaces_py.domain import PlanarPose
 from poke_interfaces_py.names import WORLD_FRAME
 from poke_interfaces_py.scenario import GoalRegion
-from poke_planner.graph_markers import graph_markers
-from poke_planner.problem import GraphSnapshot
+from poke_planner.nodes.graph_markers import graph_markers
+from poke_planner.planning.problem import GraphSnapshot
+
+pytestmark = pytest.mark.unit
 
 STAMP = Time(sec=12, nanosec=345)
 HEIGHT = 0.025

@@ -1,9 +1,9 @@
 """planner_node over ROS: the installed executable in its own process, a client node here.
 
 Each harness runs `planner_node` (with the installed config/planner.yaml and a short time
-budget) through `stack_launcher.Stack` in its own DDS domain, and talks to it from a client
-node in a private rclpy Context. Waiting is always `spin_once` in a loop bounded by a
-deadline, on a condition. Scenario s1; its requests plan in about a second.
+budget) through `launcher.Stack` in its own DDS domain, and talks to it through the stack
+client (`tools.stack_client`, in a private rclpy Context), which stands in for the tracker.
+Waiting is always `spin_once` in a loop bounded by a deadline, on a condition. Scenario s1; its requests plan in about a second.
 """
 from __future__ import annotations
 
@@ -15,32 +15,26 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import rclpy
 import yaml
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, Quaternion
-from nav_msgs.msg import Path as PathMsg
 from nav_msgs.srv import GetPlan
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from trajectory_msgs.msg import MultiDOFJointTrajectory
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import Marker
 
 from poke_interfaces_py.conversions import (
-    diagnostic_to_status, int_value, path_to_poses, planar_pose_to_pose_stamped,
-    poke_sequence_to_actions, stamp_to_ns,
+    int_value, path_to_poses, planar_pose_to_pose_stamped, poke_sequence_to_actions, stamp_to_ns,
 )
 from poke_interfaces_py.domain import PlanarPose, PlanResult, Status
-from poke_interfaces_py.names import (
-    OBJECT_POSE_TOPIC, PLAN_POKE_SERVICE, PLANNER_GRAPH_TOPIC, PLANNER_PATH_TOPIC,
-    PLANNER_POKE_SEQUENCE_TOPIC, PLANNER_STATUS_KEYS, PLANNER_STATUS_TOPIC, WORLD_FRAME,
-)
-from poke_interfaces_py.qos import qos_for
+from poke_interfaces_py.names import OBJECT_POSE_TOPIC, PLANNER_STATUS_KEYS, WORLD_FRAME
+from poke_interfaces_py.reasons import PLANNER_BUSY as BUSY_REASON
+from poke_interfaces_py.reasons import PLANNER_NO_POSE as NO_POSE_REASON
 from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.scenario_loader import load_scenario
-from poke_planner.planner_node import BUSY_REASON, NO_POSE_REASON, parameter_table
-from poke_planner.stack_launcher import NodeSpec, Stack, isolated_domain_id
+from poke_planner.nodes.planner_node import parameter_defaults
+from poke_planner.tools.launcher import PLANNER, NodeSpec, Stack, isolated_domain_id
+from poke_planner.tools.stack_client import StackClient
+
+pytestmark = pytest.mark.stack
 
 PARAMS_FILE = Path(__file__).resolve().parents[3] / 'config' / 'planner.yaml'
 SCENARIO = load_scenario('s1')
@@ -79,76 +73,34 @@ def stamped(messages: list[Any], stamp_ns: int) -> Any | None:
 
 
 class PlannerHarness:
-    """planner_node in its own process and a client node in a private context, one domain."""
+    """planner_node in its own process and the stack client, in one domain of their own."""
 
     def __init__(self, log_dir: Path, domain_id: int, parameters: dict[str, Any]) -> None:
         self.parameters = parameters
-        self.stack = Stack(log_dir, domain_id=domain_id)
-        params_file = (self.stack.install_dir / 'poke_planner' / 'share' / 'poke_planner'
+        stack = Stack(log_dir, domain_id=domain_id)
+        params_file = (stack.install_dir / 'poke_planner' / 'share' / 'poke_planner'
                        / 'config' / 'planner.yaml')
-        self.process = self.stack.start(
-            NodeSpec('poke_planner', 'planner_node', [str(params_file)], parameters))
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node('planner_node_test_client', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.client = self.node.create_client(GetPlan, PLAN_POKE_SERVICE)
-        self.statuses: list[Status] = []
-        self.paths: list[PathMsg] = []
-        self.sequences: list[MultiDOFJointTrajectory] = []
-        self.graphs: list[MarkerArray] = []
-        self.subscriptions = [
-            self._subscribe(DiagnosticStatus, PLANNER_STATUS_TOPIC,
-                            lambda m: self.statuses.append(diagnostic_to_status(m))),
-            self._subscribe(PathMsg, PLANNER_PATH_TOPIC, self.paths.append),
-            self._subscribe(MultiDOFJointTrajectory, PLANNER_POKE_SEQUENCE_TOPIC,
-                            self.sequences.append),
-            self._subscribe(MarkerArray, PLANNER_GRAPH_TOPIC, self.graphs.append),
-        ]
-        self.pose_publisher = self.node.create_publisher(
-            PoseStamped, OBJECT_POSE_TOPIC, qos_for(OBJECT_POSE_TOPIC))
-
-    def _subscribe(self, kind: type, topic: str, callback: Callable[[Any], None]) -> Any:
-        return self.node.create_subscription(kind, topic, callback, qos_for(topic))
+        stack.start(NodeSpec('poke_planner', PLANNER, [str(params_file)], parameters))
+        self.stack_client = StackClient(stack)
+        self.stack, self.node = stack, self.stack_client.node
+        self.client = self.stack_client.plan_client
+        self.statuses = self.stack_client.planner_statuses
+        self.paths, self.sequences, self.graphs = (
+            self.stack_client.paths, self.stack_client.sequences, self.stack_client.graphs)
+        self.pose_publisher = self.stack_client.pose_pub
+        self.spin_until = self.stack_client.spin_until
 
     def log(self) -> str:
-        return self.stack.log_text('planner_node')
-
-    def spin_until(self, condition: Callable[[], bool], timeout: float) -> bool:
-        """Spin the client until `condition()`; False after `timeout` s; fail if the node died."""
-        deadline = time.monotonic() + timeout
-        while not condition():
-            if self.process.poll() is not None:
-                pytest.fail(f'planner_node exited with {self.process.returncode}:\n{self.log()}')
-            if time.monotonic() > deadline:
-                return False
-            self.executor.spin_once(timeout_sec=0.05)
-        return True
-
-    def wait_until_ready(self) -> None:
-        """Until the service answers and every topic of the node is matched."""
-        ready = self.spin_until(
-            lambda: self.client.service_is_ready() and self.pose_publisher.get_subscription_count()
-            > 0 and all(s.get_publisher_count() > 0 for s in self.subscriptions),
-            STARTUP_TIMEOUT_S)
-        assert ready, f'planner_node did not come up:\n{self.log()}'
+        return self.stack.log_text(PLANNER)
 
     def call_all(self, requests: list[GetPlan.Request]
                  ) -> tuple[list[GetPlan.Response], list[Status]]:
         """Send all requests at once; their responses and the statuses they caused."""
-        first = len(self.statuses)
-        futures = [self.client.call_async(r) for r in requests]
-        answered = self.spin_until(
-            lambda: all(f.done() for f in futures) and len(self.statuses) >= first + len(futures),
-            CALL_TIMEOUT_S)
-        assert answered, f'no answer within {CALL_TIMEOUT_S} s:\n{self.log()}'
-        return [f.result() for f in futures], self.statuses[first:]
+        return self.stack_client.call_plans(requests, CALL_TIMEOUT_S)
 
     def call(self, request: GetPlan.Request) -> tuple[GetPlan.Response, Status]:
         """One request: its response and its status."""
-        [response], [status] = self.call_all([request])
-        return response, status
+        return self.stack_client.call_plan(request, CALL_TIMEOUT_S)
 
     def call_until(self, request: GetPlan.Request, accept: Callable[[Status], bool],
                    timeout: float) -> tuple[GetPlan.Response, Status]:
@@ -160,17 +112,15 @@ class PlannerHarness:
         return response, status
 
     def close(self) -> None:
+        self.stack_client.close()
         self.stack.stop_all()
-        self.node.destroy_node()
-        self.executor.shutdown()
-        rclpy.try_shutdown(context=self.context)
 
 
 @contextmanager
 def running_planner(log_dir: Path, domain_id: int, **parameters: Any) -> Iterator[PlannerHarness]:
     harness = PlannerHarness(log_dir, domain_id, {'scenario': 's1', **parameters})
     try:
-        harness.wait_until_ready()
+        harness.stack_client.wait_ready(STARTUP_TIMEOUT_S)
         yield harness
     finally:
         harness.close()
@@ -185,12 +135,9 @@ def domain_id() -> int:
 def planner(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory,
             domain_id: int) -> Iterator[PlannerHarness]:
     """planner_node with each planner in turn: both serve the same contract."""
-    with pytest.MonkeyPatch.context() as env:
-        env.setenv('ROS_DOMAIN_ID', str(domain_id))
-        env.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-        with running_planner(tmp_path_factory.mktemp('planner_node'), domain_id,
-                             time_budget_s=TIME_BUDGET_S, planner=request.param) as harness:
-            yield harness
+    with running_planner(tmp_path_factory.mktemp('planner_node'), domain_id,
+                         time_budget_s=TIME_BUDGET_S, planner=request.param) as harness:
+        yield harness
 
 
 def assert_result(status: Status, result: PlanResult) -> None:
@@ -379,7 +326,7 @@ def test_bad_parameters_stop_the_node_with_a_clear_error(tmp_path: Path,
 
 def test_planner_yaml_sets_every_parameter_to_its_default() -> None:
     parameters = yaml.safe_load(PARAMS_FILE.read_text())['planner_node']['ros__parameters']
-    defaults = {name: default for name, (default, _) in parameter_table().items()}
+    defaults = parameter_defaults()
     assert parameters == defaults
     assert {name: type(v) for name, v in parameters.items()} == {
         name: type(v) for name, v in defaults.items()}

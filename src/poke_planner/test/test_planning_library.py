@@ -5,15 +5,18 @@ import numpy as np
 import pytest
 
 from poke_interfaces_py.domain import PlanarPose, PlanResult
+from poke_interfaces_py.geometry import distance, make_poke
 from poke_interfaces_py.scenario_loader import load_scenario
-from poke_planner.actions import candidate_contacts, in_cone, sample_speeds
-from poke_planner.planner import make_planner
-from poke_planner.problem import PlanningProblem, Termination
-from poke_planner.se2 import ConfigurationSampler, distance
-from poke_planner.settings import PlannerSettings
-from poke_planner.tree import PokeTree, fewest_pokes
-from poke_planner.validity import PoseValidity
-from poke_sim_bridge.contour import make_poke
+from poke_planner.planning.actions import candidate_contacts, in_cone, sample_speeds
+from poke_planner.planning import make_planner
+from poke_planner.planning.problem import PlanningProblem, Termination
+from poke_planner.planning.sampling import ConfigurationSampler
+from poke_planner.planning.settings import PlannerSettings
+from poke_planner.planning.tree import PokeTree, fewest_pokes
+from poke_planner.planning.validity import PoseValidity
+from poke_sim_bridge.propagator import SimPropagator
+
+pytestmark = pytest.mark.unit
 
 SIZE = (0.09, 0.14, 0.05)
 
@@ -116,7 +119,7 @@ def test_path_extraction_picks_the_goal_node_with_fewest_pokes():
 
 @pytest.fixture(scope='module')
 def s1_planner():
-    planner = make_planner('pokerrt', load_scenario('s1'))
+    planner = make_planner('pokerrt', load_scenario('s1'), SimPropagator)
     yield planner
     planner.close()
 
@@ -163,7 +166,7 @@ def test_invalid_starts_are_refused_with_a_reason(s1_planner, start, reason):
 ])
 def test_invalid_goals_are_refused_with_a_reason(scenario_name, goal_position, reason):
     scenario = load_scenario(scenario_name)
-    planner = make_planner('pokerrt', scenario)
+    planner = make_planner('pokerrt', scenario, SimPropagator)
     try:
         goal = type(scenario.goal)(goal_position(scenario), 0.05)
         result = planner.solve(PlanningProblem(scenario, scenario.object.start, goal))
@@ -175,7 +178,8 @@ def test_invalid_goals_are_refused_with_a_reason(scenario_name, goal_position, r
 
 def test_pokerrt_star_never_returns_more_pokes_than_its_pokerrt_tree():
     scenario = load_scenario('s1')
-    planner = make_planner('pokerrt_star', scenario, PlannerSettings(refine_time_s=1.0))
+    planner = make_planner('pokerrt_star', scenario, SimPropagator,
+                           PlannerSettings(refine_time_s=1.0))
     try:
         for seed in range(3):
             result = planner.solve(PlanningProblem.from_scenario(scenario), seed=seed)
@@ -188,7 +192,8 @@ def test_pokerrt_star_never_returns_more_pokes_than_its_pokerrt_tree():
 
 def test_pokerrt_star_stops_refining_once_its_plan_has_the_predicted_pokes():
     scenario = load_scenario('s1')
-    planner = make_planner('pokerrt_star', scenario, PlannerSettings(refine_time_s=120.0))
+    planner = make_planner('pokerrt_star', scenario, SimPropagator,
+                           PlannerSettings(refine_time_s=120.0))
     try:
         problem = PlanningProblem.from_scenario(scenario)
         _, pokes_to_go = planner.goal_maps(problem.goal)
@@ -204,7 +209,7 @@ def test_pokerrt_star_stops_refining_once_its_plan_has_the_predicted_pokes():
 
 def test_a_start_touching_an_obstacle_is_accepted_but_not_one_inside_it():
     scenario = load_scenario('s2')
-    planner = make_planner('pokerrt', scenario)
+    planner = make_planner('pokerrt', scenario, SimPropagator)
     try:
         box = scenario.obstacles[0]
         half = scenario.object.size[0] / 2.0

@@ -2,17 +2,21 @@
 import pytest
 
 from poke_interfaces_py.scenario_loader import load_scenario
-from poke_planner.plan_check import replay_plan
-from poke_planner.planner import make_planner
-from poke_planner.problem import PlanningProblem
-from poke_planner.settings import PlannerSettings
+from poke_planner.planning import make_planner
+from poke_planner.planning.plan_check import replay_plan
+from poke_planner.planning.problem import PlanningProblem
+from poke_planner.planning.settings import PlannerSettings
+from poke_sim_bridge.propagator import SimPropagator
+
+pytestmark = pytest.mark.unit
 
 
 @pytest.mark.parametrize('planner_name', ['pokerrt', 'pokerrt_star'])
 @pytest.mark.parametrize('scenario_name', ['s1', 's3', 's5', 's6'])
 def test_seeded_plan_reaches_the_goal_when_replayed(scenario_name, planner_name):
     scenario = load_scenario(scenario_name)
-    planner = make_planner(planner_name, scenario, PlannerSettings(time_budget_s=120.0))
+    planner = make_planner(planner_name, scenario, SimPropagator,
+                           PlannerSettings(time_budget_s=120.0))
     try:
         problem = PlanningProblem.from_scenario(scenario)
         result = planner.solve(problem, seed=0)
@@ -20,4 +24,5 @@ def test_seeded_plan_reaches_the_goal_when_replayed(scenario_name, planner_name)
         planner.close()
     assert result.succeeded, result.reason
     assert problem.goal.contains(result.plan.poses[-1])
-    assert replay_plan(scenario, result.plan, problem.goal) is None
+    with SimPropagator(scenario) as fresh:
+        assert replay_plan(fresh, result.plan, problem.goal) is None

@@ -6,13 +6,16 @@ import numpy as np
 import pytest
 
 from poke_interfaces_py.domain import PlanarPose
+from poke_interfaces_py.geometry import make_poke
+from poke_interfaces_py.outcome import Infeasibility
 from poke_interfaces_py.scenario_loader import load_scenario
-from poke_planner.goal_distance import GoalDistanceField
-from poke_planner.poke_dataset import load_or_compute_speed_map, load_or_generate
-from poke_planner.pokes_to_go import PokesToGoMap
-from poke_planner.propagator import SimPropagator
-from poke_planner.settings import PlannerSettings
-from poke_sim_bridge.contour import make_poke
+from poke_planner.planning.models.goal_distance import GoalDistanceField
+from poke_planner.planning.models.poke_dataset import load_or_compute_speed_map, load_or_generate
+from poke_planner.planning.models.pokes_to_go import PokesToGoMap
+from poke_planner.planning.settings import PlannerSettings
+from poke_sim_bridge.propagator import SimPropagator
+
+pytestmark = pytest.mark.unit
 
 SETTINGS = PlannerSettings()
 
@@ -24,7 +27,8 @@ def s1():
 
 @pytest.fixture(scope='module')
 def models(s1):
-    return load_or_generate(s1, SETTINGS), load_or_compute_speed_map(s1, SETTINGS)
+    return (load_or_generate(s1, SETTINGS, SimPropagator),
+            load_or_compute_speed_map(s1, SETTINGS, SimPropagator))
 
 
 def gap(scenario, x, y):
@@ -66,7 +70,7 @@ def test_strike_speed_map_predicts_the_simulators_speed_limit(s1, models):
             action = make_poke(contact, (-direction[0], -direction[1]), 1.0, 0.03,
                                s1.object.half_height)
             limit = propagator.max_speed(PlanarPose(-0.6, 0.0, 0.0), action)
-            true = 0.0 if isinstance(limit, str) else min(limit, 1.0)
+            true = 0.0 if isinstance(limit, Infeasibility) else min(limit, 1.0)
             predicted = min(float(speed_map.max_speed(*striking, yaw)), 1.0)
             errors.append(abs(predicted - true))
     finally:

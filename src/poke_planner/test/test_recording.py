@@ -23,12 +23,12 @@ from poke_interfaces_py.conversions import (
 from poke_interfaces_py.domain import ExecutorState, PlanarPose, PokeAction, PokePlan
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.scenario_loader import load_scenario
-from poke_planner import run_report
-from poke_planner.bag_writer import TYPESTORE, BagWriter, BagWriterError
-from poke_planner.graph_markers import graph_markers
-from poke_planner.problem import GraphSnapshot
-from poke_planner.recorder_node import TOPIC_TYPES, message_type_name
-from poke_planner.stack_launcher import NodeSpec, Stack, wait_for
+from poke_planner.recording import run_report
+from poke_planner.recording.bag_writer import TYPESTORE, BagWriter, BagWriterError
+from poke_planner.nodes.graph_markers import graph_markers
+from poke_planner.planning.problem import GraphSnapshot
+from poke_planner.recording.topics import TOPIC_TYPES, message_type_name
+from poke_planner.tools.launcher import NodeSpec, Stack, wait_for
 
 STAMP = Time(sec=1_700_000_000, nanosec=5)
 HALF_HEIGHT = 0.025
@@ -77,6 +77,7 @@ def action_numbers(action: PokeAction) -> tuple[float, ...]:
 
 # --- BagWriter ----------------------------------------------------------------------------
 
+@pytest.mark.unit
 def test_bag_writer_round_trips_serialized_messages(tmp_path):
     bag_dir = tmp_path / 'bag'
     sequence = plan_to_poke_sequence(PLAN, STAMP)
@@ -112,6 +113,7 @@ def test_bag_writer_round_trips_serialized_messages(tmp_path):
     assert {kv.key: kv.value for kv in status.values}['pokes_executed'] == '2'
 
 
+@pytest.mark.unit
 def test_bag_writer_refuses_an_existing_directory(tmp_path):
     with pytest.raises(BagWriterError, match='exists already'):
         BagWriter(tmp_path)
@@ -164,6 +166,7 @@ def publish_until_recorded(stack: Stack, publisher, msg) -> None:
                 f'{stack.log_text("recorder_node")}')
 
 
+@pytest.mark.stack
 @pytest.mark.parametrize('signum', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
 def test_recorder_node_writes_a_complete_bag_until_signalled(recorder, publisher_node, signum):
     stack, process, bag_dir = recorder
@@ -214,6 +217,7 @@ def test_recorder_node_writes_a_complete_bag_until_signalled(recorder, publisher
     assert all(abs(t - time.time_ns()) < 120e9 for t in receive_times)  # receive time, not stamp
 
 
+@pytest.mark.stack
 def test_recorder_node_refuses_an_existing_output(tmp_path):
     with Stack(log_dir=tmp_path / 'logs') as stack:
         process = stack.start(NodeSpec('poke_planner', 'recorder_node',
@@ -263,6 +267,7 @@ def run_bag(tmp_path):
     return bag_dir
 
 
+@pytest.mark.unit
 def test_read_run_decodes_plans_graphs_replans_and_outcome(run_bag):
     record = run_report.read_run(run_bag)
     assert xy_yaw(record.goal) == pytest.approx(xy_yaw(GOAL))
@@ -288,18 +293,21 @@ def test_read_run_decodes_plans_graphs_replans_and_outcome(run_bag):
     assert f'  {names.PLANNER_GRAPH_TOPIC}: 3' in lines
 
 
+@pytest.mark.unit
 def test_draw_run_writes_a_png(run_bag, tmp_path):
     out = run_report.draw_run(run_report.read_run(run_bag), load_scenario('s1'),
                               tmp_path / 'picture.png')
     assert out.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
 
+@pytest.mark.unit
 def test_main_prints_the_summary_and_writes_the_picture_next_to_the_bag(run_bag, capsys):
     assert run_report.main([str(run_bag)]) == 0  # scenario s1 from the directory name
     assert 'outcome: SUCCEEDED' in capsys.readouterr().out
     assert run_bag.with_name(run_bag.name + '.png').stat().st_size > 0
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize('case', ['missing', 'not_a_bag', 'corrupt', 'unnamed'])
 def test_main_rejects_bad_input_with_exit_code_2(tmp_path, run_bag, capsys, case):
     (tmp_path / 'empty').mkdir()

@@ -13,7 +13,7 @@ import numpy as np
 
 from poke_interfaces_py.domain import PlanarPose
 from poke_interfaces_py.scenario_loader import load_scenario
-from poke_sim_bridge.contour import face_poke
+from poke_interfaces_py.geometry import face_poke
 from poke_sim_bridge.poke import PokeSimulator
 from poke_sim_bridge.world import PokeWorld
 

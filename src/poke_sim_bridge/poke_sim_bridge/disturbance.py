@@ -20,6 +20,7 @@ import numpy as np
 
 from poke_interfaces_py.domain import PlanarPose, wrap_angle
 from poke_interfaces_py.scenario import Scenario
+from poke_interfaces_py.settings import check_settings, setting
 
 TRUNCATION = 2.0
 """Draws stay within this many standard deviations of their mean."""
@@ -36,18 +37,19 @@ class DisturbanceSettings:
     `pose_noise_m` and `pose_noise_rad` are the tracker's noise per axis and in yaw.
     """
 
-    enabled: bool = False
-    seed: int = 0
-    friction_sigma: float = 0.15
-    mass_sigma: float = 0.15
-    pose_noise_m: float = 0.002
-    pose_noise_rad: float = 0.01
+    enabled: bool = setting(
+        False, 'draw object friction and mass per run and add noise to tracked poses')
+    seed: int = setting(0, 'seed of the disturbance draws', 0, 2**31 - 1)
+    friction_sigma: float = setting(
+        0.15, 'relative standard deviation of the object friction', 0.0, 10.0)
+    mass_sigma: float = setting(0.15, 'relative standard deviation of the object mass',
+                                0.0, 10.0)
+    pose_noise_m: float = setting(
+        0.002, 'standard deviation of tracked x and y (m)', 0.0, 0.05)
+    pose_noise_rad: float = setting(0.01, 'standard deviation of tracked yaw (rad)', 0.0, 0.5)
 
     def __post_init__(self) -> None:
-        for name in ('friction_sigma', 'mass_sigma', 'pose_noise_m', 'pose_noise_rad'):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f'{name} must be a finite number >= 0, got {value}')
+        check_settings(self)
 
 
 def generators(settings: DisturbanceSettings) -> tuple[np.random.Generator, np.random.Generator]:

@@ -19,6 +19,7 @@ import numpy as np
 import pybullet as pb
 
 from poke_interfaces_py.domain import PlanarPose, PokeAction
+from poke_interfaces_py.outcome import InfeasibleKind, Infeasibility, PokeOutcome
 from poke_sim_bridge.panda import ARM_JOINTS, STOW_CONFIGURATION
 from poke_sim_bridge.world import PokeWorld
 
@@ -52,50 +53,6 @@ class StrikeConfigurations:
     joint_speed_ratio: float
 
 
-@dataclass(frozen=True)
-class PokeOutcome:
-    """What one simulated poke did. `ok` means: feasible, no collision, object still usable."""
-
-    final_pose: PlanarPose | None
-    sim_time: float = 0.0
-    infeasible_reason: str | None = None
-    off_table: bool = False
-    arm_collision: bool = False
-    object_collision: bool = False
-    tipped: bool = False
-    joint_speed_ratio: float = 0.0
-
-    @property
-    def ok(self) -> bool:
-        return self.infeasible_reason is None and not (
-            self.off_table or self.arm_collision or self.object_collision or self.tipped)
-
-    @property
-    def fault(self) -> str | None:
-        """Why executing this poke must stop the task (object lost, arm hit something), if so.
-
-        Unlike `ok`, an object that merely grazed an obstacle and came to rest is no fault:
-        the executor replans from where it rests.
-        """
-        if self.infeasible_reason is not None:
-            return self.infeasible_reason
-        faults = [(self.off_table, 'the object left the table'),
-                  (self.arm_collision, 'the arm touched an obstacle or the table'),
-                  (self.tipped, 'the object tipped over')]
-        return '; '.join(text for flag, text in faults if flag) or None
-
-    @property
-    def reason(self) -> str:
-        """One sentence on why the poke is not usable ('' when it is)."""
-        if self.infeasible_reason is not None:
-            return self.infeasible_reason
-        failures = [(self.off_table, 'the object left the table'),
-                    (self.arm_collision, 'the arm touched an obstacle or the table'),
-                    (self.object_collision, 'the object touched an obstacle'),
-                    (self.tipped, 'the object tipped over')]
-        return '; '.join(text for flag, text in failures if flag)
-
-
 StepHook = Callable[[float], None]
 PhaseHook = Callable[[str], None]
 
@@ -110,26 +67,28 @@ class PokeSimulator:
         self._object_obstacles = frozenset([*world.obstacles, *(a.body for a in world.arms[1:])])
         # Arm configurations (or why there are none) per (object pose, contact): the planner
         # asks for the fastest feasible speed of every contact point before simulating any.
-        self._configurations: OrderedDict[tuple, tuple[np.ndarray, np.ndarray] | str] = OrderedDict()
+        self._configurations: OrderedDict[tuple, tuple[np.ndarray, np.ndarray] | Infeasibility] = \
+            OrderedDict()
 
-    def strike_configurations(self, action: PokeAction) -> StrikeConfigurations | str:
+    def strike_configurations(self, action: PokeAction) -> StrikeConfigurations | Infeasibility:
         """The arm configurations for `action` at the object's current pose, or why it is infeasible.
 
         IK and collision checks do not depend on the speed, so they are cached per contact
         (the planner tries several speeds at each contour point); the joint-speed check is not.
         """
         configs = self._cached_arm_configurations(action)
-        if isinstance(configs, str):
+        if isinstance(configs, Infeasibility):
             return configs
         ratio, joint, where = self._joint_speed_ratio(configs, action.direction, action.speed)
         if ratio > 1.0:
             limit = self.world.arm.velocity_limits[joint]
-            return (f'joint velocity limits exceeded: joint {joint + 1} needs '
-                    f'{ratio * limit:.2f} rad/s at the {where} point '
-                    f'(limit {limit:.3f} rad/s) for {action.speed:.2f} m/s')
+            return Infeasibility(InfeasibleKind.JOINT_VELOCITY_LIMITS,
+                                 f'joint velocity limits exceeded: joint {joint + 1} needs '
+                                 f'{ratio * limit:.2f} rad/s at the {where} point '
+                                 f'(limit {limit:.3f} rad/s) for {action.speed:.2f} m/s')
         return StrikeConfigurations(configs[0], configs[1], ratio)
 
-    def max_speed(self, start: PlanarPose, action: PokeAction) -> float | str:
+    def max_speed(self, start: PlanarPose, action: PokeAction) -> float | Infeasibility:
         """The fastest end-effector speed (m/s) within the joint velocity limits for this poke
         from `start`, or why it is infeasible at any speed. Joint speeds scale linearly with
         the end-effector speed, so one evaluation at 1 m/s gives the limit."""
@@ -137,13 +96,14 @@ class PokeSimulator:
         unit = PokeAction(action.contact_point, action.normal, action.striking_point, 1.0,
                           action.height)
         configs = self.strike_configurations(unit)
-        if isinstance(configs, str) and not configs.startswith('joint velocity'):
+        if isinstance(configs, Infeasibility) and not configs.kind.depends_on_speed:
             return configs
         ratio, _, _ = self._joint_speed_ratio(self._cached_arm_configurations(unit),
                                               unit.direction, 1.0)
         return 1.0 / ratio
 
-    def _cached_arm_configurations(self, action: PokeAction) -> tuple[np.ndarray, np.ndarray] | str:
+    def _cached_arm_configurations(
+            self, action: PokeAction) -> tuple[np.ndarray, np.ndarray] | Infeasibility:
         """`_arm_configurations`, remembered for the last CONFIGURATION_CACHE_SIZE contacts."""
         key = (self.world.object_pose(), action.contact_point, action.normal,
                action.striking_point, action.height)
@@ -168,21 +128,26 @@ class PokeSimulator:
             worst = max(worst, (float(ratios[joint]), joint, where))
         return worst
 
-    def _arm_configurations(self, action: PokeAction) -> tuple[np.ndarray, np.ndarray] | str:
+    def _arm_configurations(
+            self, action: PokeAction) -> tuple[np.ndarray, np.ndarray] | Infeasibility:
         """IK for the striking and contact points, both collision-free, or the reason not."""
         arm = self.world.arm
         yaw = action.direction_yaw
         q_strike = arm.solve_ik(np.array([*action.striking_point, action.height]), yaw)
         if q_strike is None:
-            return 'striking point is out of reach (IK failed)'
+            return Infeasibility(InfeasibleKind.STRIKING_POINT_UNREACHABLE,
+                                 'striking point is out of reach (IK failed)')
         if self._arm_in_collision(q_strike):
-            return 'arm collides at the striking configuration'
+            return Infeasibility(InfeasibleKind.STRIKING_POINT_COLLISION,
+                                 'arm collides at the striking configuration')
         q_contact = arm.solve_ik(np.array([*action.contact_point, action.height]), yaw,
                                  seed=q_strike)
         if q_contact is None:
-            return 'contact point is out of reach (IK failed)'
+            return Infeasibility(InfeasibleKind.CONTACT_POINT_UNREACHABLE,
+                                 'contact point is out of reach (IK failed)')
         if self._arm_in_collision(q_contact, ignore_object=True):
-            return 'arm collides at the contact configuration'
+            return Infeasibility(InfeasibleKind.CONTACT_POINT_COLLISION,
+                                 'arm collides at the contact configuration')
         return q_strike, q_contact
 
     def simulate(self, start: PlanarPose, action: PokeAction,
@@ -191,9 +156,9 @@ class PokeSimulator:
         world = self.world
         world.place_object(start)
         configs = self.strike_configurations(action)
-        if isinstance(configs, str):
+        if isinstance(configs, Infeasibility):
             world.arm.stow()
-            return PokeOutcome(final_pose=None, infeasible_reason=configs)
+            return PokeOutcome.infeasible(configs)
         world.arm.set_configuration(configs.strike)
         flags = {'arm_collision': False, 'object_collision': False}
         sim_time = self._strike(action, flags, on_step)
@@ -219,8 +184,8 @@ class PokeSimulator:
         resting = arm.configuration()  # IK queries teleport the arm: put it back afterwards
         plan = self._execution_configurations(action)
         arm.set_configuration(resting)
-        if isinstance(plan, str):
-            return PokeOutcome(final_pose=None, infeasible_reason=plan)
+        if isinstance(plan, Infeasibility):
+            return PokeOutcome.infeasible(plan)
         configs, q_above, q_lift = plan
         notify = on_phase or (lambda phase: None)
         notify('MOVING')
@@ -295,10 +260,11 @@ class PokeSimulator:
         return sim_time, False, False
 
     def _execution_configurations(
-            self, action: PokeAction) -> tuple[StrikeConfigurations, np.ndarray, np.ndarray] | str:
+            self, action: PokeAction
+    ) -> tuple[StrikeConfigurations, np.ndarray, np.ndarray] | Infeasibility:
         """Strike configurations plus the ones above the striking point and after the lift."""
         configs = self.strike_configurations(action)
-        if isinstance(configs, str):
+        if isinstance(configs, Infeasibility):
             return configs
         arm, rise = self.world.arm, np.array([0.0, 0.0, self.settings.approach_height])
         end = np.array([*action.contact_point, action.height]) + \
@@ -307,7 +273,8 @@ class PokeSimulator:
                                action.direction_yaw, seed=configs.strike)
         q_lift = arm.solve_ik(end + rise, action.direction_yaw, seed=configs.contact)
         if q_above is None or q_lift is None:
-            return 'no collision-free approach from above the striking point'
+            return Infeasibility(InfeasibleKind.NO_APPROACH,
+                                 'no collision-free approach from above the striking point')
         return configs, q_above, q_lift
 
     def _move_joints(self, target: np.ndarray, sim_time: float, on_step: StepHook | None) -> float:

@@ -26,11 +26,11 @@ import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.exceptions import ParameterException
+from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -42,23 +42,28 @@ from poke_interfaces_py.domain import PlanarPose, PokeAction, StrikeState
 from poke_interfaces_py.names import (
     JOINT_STATES_TOPIC, OBJECT_POSE_TOPIC, SIM_RESET_SERVICE, STRIKE_STATUS_TOPIC, STRIKE_TOPIC,
 )
+from poke_interfaces_py.outcome import InfeasibleKind, Infeasibility, PokeOutcome
+from poke_interfaces_py.parameters import declare_settings
 from poke_interfaces_py.qos import qos_for
+from poke_interfaces_py.reasons import SIM_BUSY
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
+from poke_interfaces_py.settings import SettingError, setting
 from poke_interfaces_py.spinning import spin_until_shutdown
-from poke_interfaces_py.strike_interface import msg_to_strike, strike_status
+from poke_interfaces_py.strike_interface import (
+    StrikeRefusal, msg_to_strike, refused_status, strike_status,
+)
 from poke_interfaces_py.validation import ContractError
 from poke_sim_bridge.disturbance import (
     DisturbanceSettings, generators, noisy_pose, perturbed_scenario,
 )
 from poke_sim_bridge.panda import ARM_JOINTS
-from poke_sim_bridge.poke import PokeOutcome, PokeSimulator, StepHook
+from poke_sim_bridge.poke import PokeSimulator, StepHook
 from poke_sim_bridge.world import PokeWorld
 
 JOINT_NAMES = tuple(f'panda_joint{joint + 1}' for joint in ARM_JOINTS)
 """Robot 1's arm joints as the Panda URDF names them, in JointState order."""
 
-JOINT_VELOCITY_LIMITS = 'joint velocity limits'
-UNREACHABLE = 'unreachable'
+NODE_NAME = 'sim_bridge_node'
 RESET_TIMEOUT_S = 30.0
 
 
@@ -75,25 +80,47 @@ class _Stopped(Exception):
     """Raised inside a running strike when the node shuts down, to abandon it."""
 
 
-def refusal_reason(infeasible_reason: str) -> str:
-    """The contract's reason for an infeasible strike: its keyword, the simulator's detail.
+def refusal_of_infeasible(infeasibility: Infeasibility) -> tuple[StrikeRefusal, str]:
+    """The contract's refusal of an infeasible strike, and its reason with the detail.
 
-    The simulator's joint-speed text already starts with the keyword; every other
-    infeasibility (IK failure, collision at the striking or contact configuration, no
-    approach) means no collision-free IK, which the contract calls 'unreachable'.
+    Every infeasibility but the joint speeds (IK failure, collision at the striking or contact
+    configuration, no approach) means no collision-free IK: the contract's UNREACHABLE.
     """
-    if infeasible_reason.startswith(JOINT_VELOCITY_LIMITS):
-        return infeasible_reason
-    return f'{UNREACHABLE}: {infeasible_reason}'
+    if infeasibility.kind is InfeasibleKind.JOINT_VELOCITY_LIMITS:
+        return StrikeRefusal.JOINT_VELOCITY_LIMITS, infeasibility.reason
+    return StrikeRefusal.UNREACHABLE, f'unreachable: {infeasibility.reason}'
+
+
+@dataclass(frozen=True)
+class SimBridgeParameters:
+    """The node's own parameters (config/sim_bridge.yaml); `disturbance.*` are
+    `DisturbanceSettings`."""
+
+    scenario: str = setting('s1', 'scenario name (s1..s6) or path of a scenario file')
+    real_time_factor: float = setting(
+        1.0, 'simulated seconds per wall-clock second: 1.0 paces strikes like the hardware, '
+        'larger is faster, 0 is as fast as possible', 0.0, 1000.0)
+    pose_rate_hz: float = setting(
+        50.0, 'rate of object pose and joint state messages (Hz)', 30.0, 1000.0)
+    gui: bool = setting(False, 'show the PyBullet GUI')
 
 
 class SimBridgeNode(Node):
     """Simulated arm driver and object tracker for one scenario (see the module docstring)."""
 
-    def __init__(self) -> None:
-        super().__init__('sim_bridge_node')
-        self._read_parameters()
-        self._scenario = load_scenario(self._scenario_name)
+    def __init__(self, *, context: Context | None = None,
+                 parameter_overrides: list[Parameter] | None = None) -> None:
+        super().__init__(NODE_NAME, context=context, parameter_overrides=parameter_overrides)
+        try:
+            parameters = declare_settings(self, SimBridgeParameters)
+            self._disturbance = declare_settings(self, DisturbanceSettings, 'disturbance.')
+            self._scenario = load_scenario(parameters.scenario)
+        except (SettingError, ScenarioError):
+            super().destroy_node()
+            raise
+        self._real_time_factor = parameters.real_time_factor
+        self._pose_rate_hz = parameters.pose_rate_hz
+        self._gui = parameters.gui
         self._half_height = self._scenario.object.half_height
         self._run_rng, self._pose_rng = generators(self._disturbance)
         self._runs = 0
@@ -124,71 +151,25 @@ class SimBridgeNode(Node):
             f'poses at {self._pose_rate_hz} Hz, disturbance '
             f"{'on' if self._disturbance.enabled else 'off'}")
 
-    # --- parameters ------------------------------------------------------------------------
-    def _read_parameters(self) -> None:
-        """Declare every parameter with its descriptor and read it once (all read-only)."""
-        nominal = DisturbanceSettings()
-        self._scenario_name = self._declare(
-            'scenario', 's1', 'scenario name (s1..s6) or path of a scenario file')
-        self._real_time_factor = self._declare(
-            'real_time_factor', 1.0, 'simulated seconds per wall-clock second: 1.0 paces '
-            'strikes like the hardware, larger is faster, 0 is as fast as possible',
-            FloatingPointRange(from_value=0.0, to_value=1000.0))
-        self._pose_rate_hz = self._declare(
-            'pose_rate_hz', 50.0, 'rate of object pose and joint state messages (Hz)',
-            FloatingPointRange(from_value=30.0, to_value=1000.0))
-        self._gui = self._declare('gui', False, 'show the PyBullet GUI')
-        relative = FloatingPointRange(from_value=0.0, to_value=1.0)
-        self._disturbance = DisturbanceSettings(
-            enabled=self._declare(
-                'disturbance.enabled', nominal.enabled,
-                'draw object friction and mass per run and add noise to tracked poses'),
-            seed=self._declare(
-                'disturbance.seed', nominal.seed, 'seed of the disturbance draws',
-                IntegerRange(from_value=0, to_value=2**31 - 1)),
-            friction_sigma=self._declare(
-                'disturbance.friction_sigma', nominal.friction_sigma,
-                'relative standard deviation of the object friction', relative),
-            mass_sigma=self._declare(
-                'disturbance.mass_sigma', nominal.mass_sigma,
-                'relative standard deviation of the object mass', relative),
-            pose_noise_m=self._declare(
-                'disturbance.pose_noise_m', nominal.pose_noise_m,
-                'standard deviation of tracked x and y (m)',
-                FloatingPointRange(from_value=0.0, to_value=0.05)),
-            pose_noise_rad=self._declare(
-                'disturbance.pose_noise_rad', nominal.pose_noise_rad,
-                'standard deviation of tracked yaw (rad)',
-                FloatingPointRange(from_value=0.0, to_value=0.5)))
-
-    def _declare(self, name: str, default: object, description: str,
-                 value_range: FloatingPointRange | IntegerRange | None = None) -> object:
-        descriptor = ParameterDescriptor(description=description, read_only=True)
-        if isinstance(value_range, FloatingPointRange):
-            descriptor.floating_point_range = [value_range]
-        elif isinstance(value_range, IntegerRange):
-            descriptor.integer_range = [value_range]
-        return self.declare_parameter(name, default, descriptor).value
-
     # --- ROS callbacks (executor threads) --------------------------------------------------
     def _on_strike(self, msg: MultiDOFJointTrajectory) -> None:
         """Refuse the strike at once, or claim the worker and queue its execution."""
         try:
             strike_id, action = msg_to_strike(msg)
         except ContractError as exc:
-            self._refuse(stamp_to_ns(msg.header.stamp), str(exc))
+            self._refuse(stamp_to_ns(msg.header.stamp), StrikeRefusal.MALFORMED, str(exc))
             return
         with self._lock:
             if self._busy is not None:
-                reason = f'busy: {self._busy} in progress'
+                refusal = (StrikeRefusal.BUSY, f'{SIM_BUSY}: {self._busy} in progress')
             elif strike_id in self._seen_ids:
-                reason = 'duplicate strike_id'
+                refusal = (StrikeRefusal.DUPLICATE, 'duplicate strike_id')
             else:
-                reason = None
+                refusal = None
                 self._busy = f'strike {strike_id}'
                 self._seen_ids.add(strike_id)
-        if reason is not None:
-            self._refuse(strike_id, reason)
+        if refusal is not None:
+            self._refuse(strike_id, *refusal)
             return
         self._jobs.put(partial(self._execute, strike_id, action))
 
@@ -199,7 +180,7 @@ class SimBridgeNode(Node):
             if busy is None:
                 self._busy = 'reset'
         if busy is not None:
-            response.success, response.message = False, f'busy: {busy} in progress'
+            response.success, response.message = False, f'{SIM_BUSY}: {busy} in progress'
             return response
         done: Future[str] = Future()
         self._jobs.put(partial(self._reset, done))
@@ -279,8 +260,8 @@ class SimBridgeNode(Node):
         touch as the reason): the executor decides from its resting pose. The final pose is
         reported as the tracker sees it (noisy when disturbed).
         """
-        if outcome.infeasible_reason is not None:
-            self._refuse(strike_id, refusal_reason(outcome.infeasible_reason))
+        if outcome.infeasibility is not None:
+            self._refuse(strike_id, *refusal_of_infeasible(outcome.infeasibility))
             return
         final_pose = None if outcome.final_pose is None else \
             noisy_pose(outcome.final_pose, self._disturbance, self._pose_rng)
@@ -317,9 +298,9 @@ class SimBridgeNode(Node):
         with self._lock:
             self._busy = None
 
-    def _refuse(self, strike_id: int, reason: str) -> None:
+    def _refuse(self, strike_id: int, refusal: StrikeRefusal, reason: str) -> None:
         self.get_logger().warn(f'strike {strike_id} refused: {reason}')
-        self._report(strike_id, StrikeState.REFUSED, reason)
+        self._status_pub.publish(status_to_diagnostic(refused_status(strike_id, refusal, reason)))
 
     def _report(self, strike_id: int, state: StrikeState, reason: str,
                 final_pose: PlanarPose | None = None) -> None:
@@ -346,8 +327,8 @@ def main(args: list[str] | None = None) -> int:
         spin_until_shutdown(node, MultiThreadedExecutor())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (ScenarioError, ParameterException) as exc:
-        rclpy.logging.get_logger('sim_bridge_node').fatal(str(exc))
+    except (ScenarioError, SettingError) as exc:
+        rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {exc}')
         return 1
     finally:
         if node is not None:

@@ -10,6 +10,8 @@ from poke_sim_bridge.disturbance import (
 
 from sim_test_worlds import START, make_scenario
 
+pytestmark = pytest.mark.unit
+
 ON = DisturbanceSettings(enabled=True, seed=7)
 
 

@@ -1,13 +1,17 @@
 """Behaviour of the simulated poke: the properties that a broken simulator would violate."""
 import math
 
+import pytest
+
 from poke_interfaces_py.domain import PlanarPose
 from poke_interfaces_py.scenario import Box, Table
-from poke_sim_bridge.contour import face_poke
+from poke_interfaces_py.geometry import face_poke
 from poke_sim_bridge.poke import PokeSimulator
 from poke_sim_bridge.world import PokeWorld
 
 from sim_test_worlds import BOX_SIZE, START, make_scenario
+
+pytestmark = pytest.mark.unit
 
 D_EXTEND = 0.03
 HEIGHT = BOX_SIZE[2] / 2.0
@@ -94,7 +98,7 @@ def test_arm_sweeping_into_obstacle_reports_arm_collision():
 
 def test_poke_beyond_joint_velocity_limits_is_refused_with_reason(simulator):
     outcome = simulator.simulate(START, poke(MINUS_X_FACE, 1.0))
-    assert outcome.infeasible_reason is not None
+    assert outcome.infeasibility is not None
     assert 'joint velocity limits' in outcome.reason
     assert outcome.final_pose is None
 
@@ -121,7 +125,7 @@ def test_executed_poke_moves_the_object_like_the_rollout_without_teleporting_it(
 
 def test_poke_outcome_does_not_depend_on_history_near_obstacles():
     import numpy as np
-    from poke_sim_bridge.contour import contour_point, make_poke, perimeter
+    from poke_interfaces_py.geometry import contour_point, make_poke, perimeter
     posts = (Box((0.62, 0.12), (0.08, 0.08, 0.1)), Box((0.62, -0.2), (0.08, 0.08, 0.1)))
     scenario = make_scenario(obstacles=posts)
     rng = np.random.default_rng(0)
@@ -141,7 +145,7 @@ def test_poke_outcome_does_not_depend_on_history_near_obstacles():
 
 def test_reanchored_poke_moves_rigidly_with_the_object():
     import pytest
-    from poke_sim_bridge.contour import reanchor
+    from poke_interfaces_py.geometry import reanchor
     planned = PlanarPose(0.5, 0.0, 0.0)
     observed = PlanarPose(0.52, 0.01, math.pi / 2)
     moved = reanchor(poke(MINUS_X_FACE, 0.5, offset=0.02), planned, observed)

@@ -1,8 +1,11 @@
 import numpy as np
+import pytest
 
 from poke_sim_bridge.reachability import reachable_mask
 
 from sim_test_worlds import make_scenario
+
+pytestmark = pytest.mark.unit
 
 
 def test_each_robot_reaches_near_its_base_but_not_across_the_table():

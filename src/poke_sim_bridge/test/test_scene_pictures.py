@@ -8,6 +8,8 @@ from matplotlib.figure import Figure
 from poke_interfaces_py.scenario_loader import load_scenario
 from poke_sim_bridge.scene_pictures import ReachMask, draw_scenario, main, scene_figure
 
+pytestmark = pytest.mark.unit
+
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 
 

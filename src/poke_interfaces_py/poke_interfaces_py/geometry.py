@@ -1,0 +1,125 @@
+"""The object's planar geometry in one place: footprints, overlap, contour, pokes, SE(2).
+
+- Footprints: `rectangle_corners` of an oriented rectangle, `convex_polygons_overlap` (the
+  separating-axis test) for footprints against obstacles.
+- The contour of the object's rectangular footprint, parameterised by arc length s in
+  [0, perimeter), starting at the corner (+x, -y) of the object frame and running
+  counter-clockwise (the +x face first): contact points, outward normals, and the poke at a
+  contour point, which strikes along the inward normal from the striking point d_extend
+  outside (`make_poke`); `reanchor` moves a poke rigidly with the object.
+- The configuration space C = (x, y, yaw): the weighted SE(2) `distance`.
+
+Pure Python and numpy: the planners, the execution logic and the simulator share it.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from poke_interfaces_py.domain import PlanarPose, PokeAction, Vec2, wrap_angle
+
+
+def rectangle_corners(center: Vec2, size_xy: tuple[float, float], yaw: float) -> list[Vec2]:
+    """Corners of a rectangle of full size `size_xy` rotated by `yaw` about `center`, CCW."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    hx, hy = size_xy[0] / 2.0, size_xy[1] / 2.0
+    return [(center[0] + c * dx - s * dy, center[1] + s * dx + c * dy)
+            for dx, dy in ((hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy))]
+
+
+def convex_polygons_overlap(a: Sequence[Vec2], b: Sequence[Vec2], eps: float = 1e-9) -> bool:
+    """True if two convex polygons share interior area (touching edges do not count).
+
+    Separating-axis test: the polygons are disjoint iff their projections onto some edge
+    normal of either polygon do not overlap. Exact for footprints (oriented rectangles).
+    """
+    for poly in (a, b):
+        for i, (x0, y0) in enumerate(poly):
+            x1, y1 = poly[(i + 1) % len(poly)]
+            nx, ny = y0 - y1, x1 - x0
+            pa = [nx * x + ny * y for x, y in a]
+            pb = [nx * x + ny * y for x, y in b]
+            if max(pa) <= min(pb) + eps or max(pb) <= min(pa) + eps:
+                return False
+    return True
+
+
+def perimeter(size: tuple[float, ...]) -> float:
+    return 2.0 * (size[0] + size[1])
+
+
+def contour_point(pose: PlanarPose, size: tuple[float, ...], s: float) -> tuple[Vec2, Vec2, float]:
+    """World contact point, outward unit normal and distance to the nearest corner at arc length s."""
+    hx, hy = size[0] / 2.0, size[1] / 2.0
+    # (first corner, tangent, outward normal, length) of the faces +x, +y, -x, -y.
+    faces = (((hx, -hy), (0.0, 1.0), (1.0, 0.0), 2 * hy),
+             ((hx, hy), (-1.0, 0.0), (0.0, 1.0), 2 * hx),
+             ((-hx, hy), (0.0, -1.0), (-1.0, 0.0), 2 * hy),
+             ((-hx, -hy), (1.0, 0.0), (0.0, -1.0), 2 * hx))
+    s = s % perimeter(size)
+    for (cx, cy), (tx, ty), normal, length in faces:
+        if s <= length:
+            break
+        s -= length
+    local = (cx + tx * s, cy + ty * s)
+    return _to_world(pose, local), _rotate(normal, pose.yaw), min(s, length - s)
+
+
+def face_poke(pose: PlanarPose, size: tuple[float, ...], face: int, speed: float,
+              d_extend: float, height: float, offset: float = 0.0) -> PokeAction:
+    """A poke on face `face` (0: +x, 1: +y, 2: -x, 3: -y in object frame), `offset` along it.
+
+    Convenience for tests and benchmarks: `offset` = 0 strikes the face's centre, through
+    the object's centre of mass.
+    """
+    hx, hy = size[0] / 2.0, size[1] / 2.0
+    normal = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))[face]
+    tangent = (-normal[1], normal[0])
+    local = (normal[0] * hx + tangent[0] * offset, normal[1] * hy + tangent[1] * offset)
+    return make_poke(_to_world(pose, local), _rotate(normal, pose.yaw), speed, d_extend, height)
+
+
+def make_poke(contact: Vec2, normal: Vec2, speed: float, d_extend: float,
+              height: float) -> PokeAction:
+    """The poke at `contact` with outward `normal`, starting d_extend outside the contour."""
+    striking = (contact[0] + d_extend * normal[0], contact[1] + d_extend * normal[1])
+    return PokeAction(contact_point=contact, normal=normal, striking_point=striking,
+                      speed=speed, height=height)
+
+
+def _rotate(v: Vec2, yaw: float) -> Vec2:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return (c * v[0] - s * v[1], s * v[0] + c * v[1])
+
+
+def _to_world(pose: PlanarPose, local: Vec2) -> Vec2:
+    dx, dy = _rotate(local, pose.yaw)
+    return (pose.x + dx, pose.y + dy)
+
+
+def reanchor(action: PokeAction, planned: PlanarPose, observed: PlanarPose) -> PokeAction:
+    """The same poke, relative to the object, when the object rests at `observed` instead of
+    `planned`: contact point, normal and striking point move rigidly with the object."""
+    def carry(point: Vec2) -> Vec2:
+        local = _rotate((point[0] - planned.x, point[1] - planned.y), -planned.yaw)
+        return _to_world(observed, local)
+
+    return PokeAction(contact_point=carry(action.contact_point),
+                      normal=_rotate(action.normal, observed.yaw - planned.yaw),
+                      striking_point=carry(action.striking_point),
+                      speed=action.speed, height=action.height)
+
+
+def distance(a: PlanarPose, b: PlanarPose, yaw_weight: float) -> float:
+    """Weighted SE(2) distance: sqrt(dx^2 + dy^2 + (w * dyaw)^2), w in metres per radian."""
+    dyaw = wrap_angle(a.yaw - b.yaw)
+    return math.sqrt((a.x - b.x) ** 2 + (a.y - b.y) ** 2 + (yaw_weight * dyaw) ** 2)
+
+
+def distances_to(xs: np.ndarray, ys: np.ndarray, yaws: np.ndarray, target: PlanarPose,
+                 yaw_weight: float) -> np.ndarray:
+    """Vectorised `distance` from many poses to `target` (for nearest-neighbour queries)."""
+    dyaw = (yaws - target.yaw + math.pi) % (2.0 * math.pi) - math.pi
+    return np.sqrt((xs - target.x) ** 2 + (ys - target.y) ** 2 + (yaw_weight * dyaw) ** 2)

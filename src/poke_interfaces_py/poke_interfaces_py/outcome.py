@@ -1,0 +1,84 @@
+"""What one poke did, as the planners' forward model and the arm driver report it.
+
+`PokeOutcome` is the answer of a propagator (a simulated rollout) and of an executed strike;
+`Infeasibility` says, as a value, why a poke cannot be made at all (`kind` is for code to
+decide on, `reason` for a person to read).
+"""
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+from poke_interfaces_py.domain import PlanarPose
+
+
+class InfeasibleKind(str, enum.Enum):
+    """Why the arm cannot make a poke."""
+
+    STRIKING_POINT_UNREACHABLE = 'STRIKING_POINT_UNREACHABLE'
+    STRIKING_POINT_COLLISION = 'STRIKING_POINT_COLLISION'
+    CONTACT_POINT_UNREACHABLE = 'CONTACT_POINT_UNREACHABLE'
+    CONTACT_POINT_COLLISION = 'CONTACT_POINT_COLLISION'
+    NO_APPROACH = 'NO_APPROACH'
+    JOINT_VELOCITY_LIMITS = 'JOINT_VELOCITY_LIMITS'
+
+    @property
+    def depends_on_speed(self) -> bool:
+        """True if a slower strike of the same poke may be feasible."""
+        return self is InfeasibleKind.JOINT_VELOCITY_LIMITS
+
+
+@dataclass(frozen=True)
+class Infeasibility:
+    """A poke the arm cannot make: the kind, and a sentence with the detail."""
+
+    kind: InfeasibleKind
+    reason: str
+
+
+@dataclass(frozen=True)
+class PokeOutcome:
+    """What one poke did. `ok` means: feasible, no collision, object still usable."""
+
+    final_pose: PlanarPose | None
+    sim_time: float = 0.0
+    infeasibility: Infeasibility | None = None
+    off_table: bool = False
+    arm_collision: bool = False
+    object_collision: bool = False
+    tipped: bool = False
+    joint_speed_ratio: float = 0.0
+
+    @classmethod
+    def infeasible(cls, infeasibility: Infeasibility) -> PokeOutcome:
+        return cls(final_pose=None, infeasibility=infeasibility)
+
+    @property
+    def ok(self) -> bool:
+        return self.infeasibility is None and not (
+            self.off_table or self.arm_collision or self.object_collision or self.tipped)
+
+    @property
+    def fault(self) -> str | None:
+        """Why executing this poke must stop the task (object lost, arm hit something), if so.
+
+        Unlike `ok`, an object that merely grazed an obstacle and came to rest is no fault:
+        the executor replans from where it rests.
+        """
+        if self.infeasibility is not None:
+            return self.infeasibility.reason
+        return self._failures(include_grazes=False) or None
+
+    @property
+    def reason(self) -> str:
+        """One sentence on why the poke is not usable ('' when it is)."""
+        if self.infeasibility is not None:
+            return self.infeasibility.reason
+        return self._failures(include_grazes=True)
+
+    def _failures(self, include_grazes: bool) -> str:
+        failures = [(self.off_table, 'the object left the table'),
+                    (self.arm_collision, 'the arm touched an obstacle or the table'),
+                    (include_grazes and self.object_collision, 'the object touched an obstacle'),
+                    (self.tipped, 'the object tipped over')]
+        return '; '.join(text for flag, text in failures if flag)

@@ -1,0 +1,1 @@
+"""The ROS-free closed loop: what the executor decides after every plan and poke."""

@@ -1,0 +1,176 @@
+"""Closed-loop execution of poke plans without ROS: what the executor node decides, and why.
+
+A `GoalRun` follows one goal from acceptance to its terminal state (SPEC §5 vocabulary,
+`ExecutorState`). The node tells it what happened — a plan arrived, a poke ended with the
+object observed at some pose, the planner or the arm failed, the goal was canceled — and
+it answers with the next state:
+
+- the object observed in the goal region → SUCCEEDED; checked before planning and after
+  every poke, so a plan that gets there early is not executed to its end;
+- the object farther than `replan_position_m` or `replan_yaw_rad` from the pose the plan
+  predicted after that poke (SPEC §6: 5 cm or 10°) → REPLANNING from the observed pose;
+- the plan used up without reaching the goal → REPLANNING as well;
+- more than `max_replans` replans → FAILED;
+- otherwise EXECUTING the next poke.
+
+Book-keeping: `pokes_executed` and `replans` count over the whole goal; the time spent in
+PLANNING and REPLANNING adds up to `planning_time_s` and the time spent EXECUTING to
+`execution_time_s`, so task time = planning + execution = the goal's wall time (SPEC §8).
+The errors reported are those of the latest observation against the plan. Every method
+takes `now` (monotonic seconds) so that tests control the clock.
+"""
+from __future__ import annotations
+
+import math
+
+from poke_interfaces_py.domain import ExecutorState, PlanarPose, PokeAction, PokePlan
+from poke_interfaces_py.geometry import reanchor
+from poke_interfaces_py.scenario import GoalRegion
+from poke_planner.execution.policy import ExecutionPolicy, TrackingError
+from poke_planner.execution.report import ExecutionReport
+
+_PLANNING_STATES = (ExecutorState.PLANNING, ExecutorState.REPLANNING)
+
+
+class GoalRun:
+    """One goal: its state and reason, the plan being executed, counters and clocks."""
+
+    def __init__(self, goal: GoalRegion, policy: ExecutionPolicy, now: float) -> None:
+        self.goal = goal
+        self.policy = policy
+        self.state = ExecutorState.PLANNING
+        self.reason = 'waiting for the object pose to plan from'
+        self.plan: PokePlan | None = None
+        self.pokes_executed = 0
+        self.replans = 0
+        self.planning_time_s = 0.0
+        self.execution_time_s = 0.0
+        self.error = TrackingError()
+        self.observed: PlanarPose | None = None
+        self._next_poke = 0
+        self._clock = now
+
+    # --- what happened --------------------------------------------------------------------
+    def observe_start(self, pose: PlanarPose, now: float) -> ExecutorState:
+        """The pose the first plan starts from: SUCCEEDED if it is in the goal region already."""
+        self._require(ExecutorState.PLANNING)
+        self.observed = pose
+        if self.goal.contains(pose):
+            return self._enter(ExecutorState.SUCCEEDED, now, self._arrived('before any poke'))
+        return self._enter(self.state, now, f'planning from {_pose_text(pose)}')
+
+    def plan_ready(self, plan: PokePlan, now: float) -> ExecutorState:
+        """A plan from the observed pose arrived: EXECUTING its first poke."""
+        self._require(*_PLANNING_STATES)
+        if plan.num_pokes == 0:
+            raise ValueError('a plan to execute needs at least one poke')
+        self.plan, self._next_poke = plan, 0
+        return self._enter(ExecutorState.EXECUTING, now,
+                           f'executing a plan of {plan.num_pokes} pokes')
+
+    def next_action(self) -> PokeAction:
+        """The poke to send now, re-anchored to where the object really rests.
+
+        Within the replanning thresholds the object may rest a few centimetres from the
+        planned pose; the poke is defined relative to the object, so it moves with it (the
+        planned striking point could otherwise lie inside the object or miss it).
+        """
+        self._require(ExecutorState.EXECUTING)
+        planned = self.plan.poses[self._next_poke]
+        return reanchor(self.plan.actions[self._next_poke], planned, self.observed or planned)
+
+    def poke_done(self, observed: PlanarPose, now: float) -> ExecutorState:
+        """The poke from `next_action` ended with the object at rest at `observed`."""
+        self._require(ExecutorState.EXECUTING)
+        self._next_poke += 1
+        self.pokes_executed += 1
+        self.observed = observed
+        self.error = TrackingError.between(self.plan.poses[self._next_poke], observed)
+        label = f'poke {self._next_poke}/{self.plan.num_pokes}'
+        if self.goal.contains(observed):
+            return self._enter(ExecutorState.SUCCEEDED, now, self._arrived(f'after {label}'))
+        if self.policy.off_track(self.error):
+            why = (f'{label} left the object {_error_text(self.error)} from the planned pose '
+                   f'(limits {self.policy.replan_position_m:.3f} m, '
+                   f'{math.degrees(self.policy.replan_yaw_rad):.1f}°)')
+        elif self._next_poke == self.plan.num_pokes:
+            why = (f'the plan ended {self.goal_distance_m:.3f} m from the goal, outside its '
+                   f'{self.goal.tolerance:.3f} m tolerance')
+        else:
+            return self._enter(ExecutorState.EXECUTING, now,
+                               f'{label} done, {_error_text(self.error)} from the plan')
+        return self._replan(why, now)
+
+    def poke_refused(self, reason: str, now: float) -> ExecutorState:
+        """The arm cannot carry out `next_action` from where the object really rests (out of
+        reach, joint limits): nothing moved, so plan again from the same pose."""
+        self._require(ExecutorState.EXECUTING)
+        return self._replan(f'the arm refused poke {self._next_poke + 1}: {reason}', now)
+
+    def _replan(self, why: str, now: float) -> ExecutorState:
+        """REPLANNING from the observed pose, or FAILED once `max_replans` is used up."""
+        if self.replans == self.policy.max_replans:
+            return self._enter(ExecutorState.FAILED, now,
+                               f'{why}, and the limit of {self.policy.max_replans} replans '
+                               'is reached')
+        self.replans += 1
+        return self._enter(ExecutorState.REPLANNING, now,
+                           f'{why}: replanning from {_pose_text(self.observed)}')
+
+    def finish(self, state: ExecutorState, reason: str, now: float) -> ExecutorState:
+        """End the goal as FAILED or CANCELED with `reason` (a no-op once it has ended)."""
+        if state not in (ExecutorState.FAILED, ExecutorState.CANCELED):
+            raise ValueError(f'finish() ends a goal as FAILED or CANCELED, not {state.value}')
+        if self.state.is_terminal:
+            return self.state
+        return self._enter(state, now, reason)
+
+    # --- what to report -------------------------------------------------------------------
+    @property
+    def goal_distance_m(self) -> float:
+        """Distance of the latest observed position from the goal position (NaN if none)."""
+        if self.observed is None:
+            return math.nan
+        return math.dist(self.observed.position(), self.goal.position)
+
+    def report(self, now: float) -> ExecutionReport:
+        """The status values at `now`, with the time of the current state counted in."""
+        self._accrue(now)
+        return ExecutionReport(
+            state=self.state, reason=self.reason, pokes_executed=self.pokes_executed,
+            replans=self.replans, planning_time_s=self.planning_time_s,
+            execution_time_s=self.execution_time_s, position_error_m=self.error.position_m,
+            yaw_error_rad=self.error.yaw_rad,
+            task_time_s=self.planning_time_s + self.execution_time_s,
+            goal_x=self.goal.position[0], goal_y=self.goal.position[1],
+            goal_tolerance_m=self.goal.tolerance, goal_distance_m=self.goal_distance_m)
+
+    # --- internals ------------------------------------------------------------------------
+    def _arrived(self, when: str) -> str:
+        return (f'the object is in the goal region {when}: {self.goal_distance_m:.3f} m from '
+                f'the goal, tolerance {self.goal.tolerance:.3f} m')
+
+    def _require(self, *states: ExecutorState) -> None:
+        if self.state not in states:
+            raise RuntimeError(f'not possible in state {self.state.value}')
+
+    def _accrue(self, now: float) -> None:
+        """Add the time since the last call to the clock of the current state."""
+        elapsed, self._clock = max(0.0, now - self._clock), now
+        if self.state in _PLANNING_STATES:
+            self.planning_time_s += elapsed
+        elif self.state is ExecutorState.EXECUTING:
+            self.execution_time_s += elapsed
+
+    def _enter(self, state: ExecutorState, now: float, reason: str) -> ExecutorState:
+        self._accrue(now)
+        self.state, self.reason = state, reason
+        return state
+
+
+def _pose_text(pose: PlanarPose) -> str:
+    return f'({pose.x:.3f}, {pose.y:.3f}, yaw {math.degrees(pose.yaw):.1f}°)'
+
+
+def _error_text(error: TrackingError) -> str:
+    return f'{error.position_m:.3f} m and {math.degrees(error.yaw_rad):.1f}°'

@@ -1,0 +1,144 @@
+"""The executor's client of planner_node: one plan request at a time, answered as a plan.
+
+It asks /poke_planner/plan_poke with an explicit start, then takes the pokes from the
+latched poke sequence whose header.stamp is the answer's. An answer without a plan ends
+the goal FAILED with the reason the planner published on /poke_planner/status; a refusal
+because the planner is busy (`busy` value of its status) is asked again until
+`planner_timeout_s`. Callbacks record what arrives under the executor node's condition and
+notify it; `request_plan` runs on the goal worker and waits through the worker's `Wait`.
+"""
+from __future__ import annotations
+
+import collections
+import threading
+import time
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
+from nav_msgs.srv import GetPlan
+from rclpy.callback_groups import CallbackGroup
+from rclpy.node import Node
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from poke_interfaces_py.conversions import (
+    bool_value, diagnostic_to_status, poke_sequence_to_actions, stamp_to_ns,
+)
+from poke_interfaces_py.domain import ExecutorState, PlanResult, PokePlan, Status
+from poke_interfaces_py.names import (
+    PLAN_POKE_SERVICE, PLANNER_POKE_SEQUENCE_TOPIC, PLANNER_STATUS_TOPIC,
+)
+from poke_interfaces_py.qos import qos_for
+from poke_interfaces_py.validation import ContractError, validate_pose_stamped
+from poke_planner.nodes.goal_wait import GoalEnded, Wait
+
+DELIVERY_WAIT_S = 2.0
+"""How long a message published just before the planner's answer (its poke sequence, its
+status) may take to arrive after the answer."""
+
+BUSY_RETRY_S = 0.5
+"""Pause before asking a planner that was busy with another request again."""
+
+SEQUENCE_MEMORY = 8
+"""Poke sequences kept by stamp, to match the planner's answers with."""
+
+
+class PlannerClient:
+    """plan_poke requests of one node, with the poke sequences and statuses that explain them."""
+
+    def __init__(self, node: Node, group: CallbackGroup, changed: threading.Condition) -> None:
+        self._node = node
+        self._changed = changed  # guards the fields below; notified on news
+        self._sequences: collections.OrderedDict[int, MultiDOFJointTrajectory] = \
+            collections.OrderedDict()
+        self._statuses: collections.deque[tuple[float, Status]] = collections.deque(maxlen=32)
+        node.create_subscription(MultiDOFJointTrajectory, PLANNER_POKE_SEQUENCE_TOPIC,
+                                 self._on_poke_sequence, qos_for(PLANNER_POKE_SEQUENCE_TOPIC),
+                                 callback_group=group)
+        node.create_subscription(DiagnosticStatus, PLANNER_STATUS_TOPIC, self._on_status,
+                                 qos_for(PLANNER_STATUS_TOPIC), callback_group=group)
+        self._client = node.create_client(GetPlan, PLAN_POKE_SERVICE, callback_group=group)
+
+    # --- callbacks ------------------------------------------------------------------------
+    def _on_poke_sequence(self, msg: MultiDOFJointTrajectory) -> None:
+        with self._changed:
+            self._sequences[stamp_to_ns(msg.header.stamp)] = msg
+            while len(self._sequences) > SEQUENCE_MEMORY:
+                self._sequences.popitem(last=False)
+            self._changed.notify_all()
+
+    def _on_status(self, msg: DiagnosticStatus) -> None:
+        try:
+            status = diagnostic_to_status(msg)
+        except ContractError as exc:
+            self._node.get_logger().warning(f'ignoring a planner status: {exc}')
+            return
+        with self._changed:
+            self._statuses.append((time.monotonic(), status))
+            self._changed.notify_all()
+
+    def _notify(self, *_: object) -> None:
+        with self._changed:
+            self._changed.notify_all()
+
+    # --- the request, on the goal worker ---------------------------------------------------
+    def request_plan(self, start: PoseStamped, goal: PoseStamped, tolerance: float,
+                     service_wait_s: float, timeout_s: float, wait: Wait) -> PokePlan:
+        """A plan from the explicit `start` to `goal`, or GoalEnded with the planner's reason."""
+        asked = time.monotonic()
+        deadline = asked + timeout_s
+        wait(lambda: self._client.service_is_ready() or None, asked + service_wait_s,
+             f'the planner is not available: no {PLAN_POKE_SERVICE} service within '
+             f'{service_wait_s:g} s')
+        request = GetPlan.Request(start=start, goal=goal, tolerance=tolerance)
+        while True:
+            sent = time.monotonic()
+            future = self._client.call_async(request)
+            future.add_done_callback(self._notify)
+            try:
+                wait(lambda: future.done() or None, deadline,
+                     f'the planner did not answer within {timeout_s:g} s')
+            finally:
+                if not future.done():
+                    self._client.remove_pending_request(future)
+            path = future.result().plan
+            if path.poses:
+                return self._plan_of(path, wait)
+            status = wait(lambda: self._failure_since(sent), time.monotonic() + DELIVERY_WAIT_S,
+                          None)
+            if status is None:
+                raise GoalEnded(ExecutorState.FAILED, 'the planner answered without a plan '
+                                'and published no status saying why')
+            if not _busy(status):
+                raise GoalEnded(ExecutorState.FAILED,
+                                f'the planner found no plan ({status.message}): '
+                                f"{status.values.get('reason', '')}")
+            wait(lambda: None, min(time.monotonic() + BUSY_RETRY_S, deadline), None)
+
+    def _failure_since(self, sent: float) -> Status | None:
+        """The first failure status of the planner received after `sent` (under the lock)."""
+        return next((s for t, s in self._statuses
+                     if t >= sent and s.message != PlanResult.SUCCESS.value), None)
+
+    def _plan_of(self, path: Path, wait: Wait) -> PokePlan:
+        """The plan of a plan_poke answer: its poses and the poke sequence of its stamp."""
+        stamp = stamp_to_ns(path.header.stamp)
+        sequence = wait(lambda: self._sequences.get(stamp), time.monotonic() + DELIVERY_WAIT_S,
+                        f'the planner published no poke sequence for its plan of stamp {stamp}')
+        try:
+            plan = PokePlan(poke_sequence_to_actions(sequence),
+                            tuple(validate_pose_stamped(p) for p in path.poses))
+        except (ContractError, ValueError) as exc:
+            raise GoalEnded(ExecutorState.FAILED,
+                            f'the planner sent an unusable plan: {exc}') from None
+        if plan.num_pokes == 0:
+            raise GoalEnded(ExecutorState.FAILED, 'the planner sent a plan without pokes')
+        return plan
+
+
+def _busy(status: Status) -> bool:
+    """Whether a planner status refuses a request only because another one is being planned."""
+    try:
+        return bool_value(status, 'busy')
+    except ContractError:
+        return False

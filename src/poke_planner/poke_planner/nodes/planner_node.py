@@ -1,0 +1,296 @@
+"""planner_node: answers /poke_planner/plan_poke (nav_msgs/GetPlan) with PokeRRT or PokeRRT*.
+
+A thin adapter around the ROS-free planning library (SPEC §5): it turns a request into a
+`PlanningProblem` for its scenario, calls `Planner.solve` and publishes the answer:
+- the response's `plan.poses` = [start, pose after poke 1, ...], empty on failure;
+- a status on /poke_planner/status for every request, good or bad (`result`, `reason`,
+  `planning_time_s`, `num_pokes`, `num_nodes`, then `busy`, `simulated_pokes`, `planner`,
+  `seed`); `busy` is true only for the refusal of a request that arrived while another
+  was being planned, so a client can tell "try again" from "cannot be planned";
+- on success the plan on /poke_planner/path and /poke_planner/poke_sequence with one
+  header.stamp; the planning graph on /poke_planner/graph whenever the planner searched
+  (SUCCESS, and also TIMEOUT or NO_PLAN, where the graph shows how far the search got).
+
+Start of a request: `start.header.frame_id == ''` means the latest /poke/object_pose
+(INVALID_START if none has arrived or it breaks the contract). Other starts and all goals
+must be finite, planar, normalised and in frame 'world' (`validate_pose_stamped`), else
+INVALID_REQUEST with the check's reason.
+`tolerance > 0` overrides the `goal_tolerance` parameter. Off-table, in-obstacle and
+out-of-reach starts and goals are the planner's to refuse (INVALID_START / INVALID_GOAL).
+
+Concurrency: a MultiThreadedExecutor runs every callback in one ReentrantCallbackGroup.
+Planning runs inside the service callback, on its worker thread, so the object-pose
+subscription keeps updating and other requests are answered meanwhile. The planner owns one
+PyBullet world and plans one request at a time: a request that arrives while another is
+being planned is refused at once with INVALID_REQUEST 'planner is busy with another request'
+(and a status with busy=true), not queued behind a search that may take the whole time budget; the caller
+decides whether to retry.
+
+Repeatability: every request is solved with exactly the `seed` parameter, so the same
+request to the same node gives the same plan; start the node with another seed for another.
+
+Parameters (config/planner.yaml documents each): `scenario`, `planner` (a name of the
+planning registry) and every `PlannerSettings` field under its own name, declared with
+their ranges by `poke_interfaces_py.parameters` (a number parameter also takes an integer).
+They are read once at start-up and are read-only; a bad value is logged as an error naming
+it and `main` returns 1. Shutdown stops a search in progress at its next termination check,
+so Ctrl-C never waits for the time budget.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
+from nav_msgs.srv import GetPlan
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from std_msgs.msg import Header
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from poke_interfaces_py.conversions import (
+    plan_to_path, plan_to_poke_sequence, planner_status, status_to_diagnostic,
+)
+from poke_interfaces_py.domain import PlanarPose, PlanResult
+from poke_interfaces_py.names import (
+    OBJECT_POSE_TOPIC, PLAN_POKE_SERVICE, PLANNER_GRAPH_TOPIC, PLANNER_PATH_TOPIC,
+    PLANNER_POKE_SEQUENCE_TOPIC, PLANNER_STATUS_TOPIC, WORLD_FRAME,
+)
+from poke_interfaces_py.parameters import declare_settings
+from poke_interfaces_py.qos import qos_for
+from poke_interfaces_py.reasons import PLANNER_BUSY, PLANNER_NO_POSE
+from poke_interfaces_py.scenario import GoalRegion, Scenario
+from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
+from poke_interfaces_py.settings import SettingError, setting, setting_specs
+from poke_interfaces_py.spinning import spin_until_shutdown
+from poke_interfaces_py.validation import (
+    ContractError, validate_pose_stamped, validate_tolerance,
+)
+from poke_planner.nodes.graph_markers import graph_markers
+from poke_planner.planning import DEFAULT_PLANNER, Planner, make_planner, planner_names
+from poke_planner.planning.problem import (
+    PlanningProblem, PlanningResult, PlanningStats, Termination,
+)
+from poke_planner.planning.settings import PlannerSettings
+from poke_sim_bridge.propagator import SimPropagator
+
+NODE_NAME = 'planner_node'
+
+NUM_THREADS = 4
+"""Executor threads: one plans while the others take object poses and refuse other requests,
+whatever the number of cores."""
+
+SHUTDOWN_WAIT_S = 5.0
+"""How long shutdown waits for a stopped search to return before leaving its world open."""
+
+
+@dataclass(frozen=True)
+class PlannerNodeParameters:
+    """The node's own parameters; the rest are `PlannerSettings` fields."""
+
+    scenario: str = setting(
+        's1', "scenario to plan in: 's1'..'s6' (config/s<N>.yaml) or a scenario file path")
+    planner: str = setting(
+        DEFAULT_PLANNER, f"planner, one of {', '.join(planner_names())}: 'pokerrt_star' "
+        "(informed, fewer pokes, the default) or 'pokerrt' (the paper's)")
+
+
+def parameter_defaults() -> dict[str, object]:
+    """Every parameter of the node and its default, in declaration order."""
+    return {spec.name: spec.default for settings in (PlannerNodeParameters, PlannerSettings)
+            for spec in setting_specs(settings)}
+
+
+class _Rejection(Exception):
+    """A request refused before planning, with its result word and reason."""
+
+    def __init__(self, result: PlanResult, reason: str) -> None:
+        super().__init__(reason)
+        self.result = result
+        self.reason = reason
+
+
+class _StoppableTermination(Termination):
+    """A request's time budget and node cap, cut short when `stop` is set (shutdown)."""
+
+    def __init__(self, settings: PlannerSettings, stop: threading.Event) -> None:
+        super().__init__(settings.time_budget_s, settings.max_nodes)
+        self._stop = stop
+
+    def out_of_time(self) -> bool:
+        return self._stop.is_set() or super().out_of_time()
+
+
+def _validated_pose(msg: PoseStamped, label: str, result: PlanResult) -> PlanarPose:
+    """The planar pose of `msg`, or a rejection with `result` and '<label><what is wrong>'."""
+    try:
+        return validate_pose_stamped(msg)
+    except ContractError as exc:
+        raise _Rejection(result, f'{label}{exc}') from None
+
+
+class PlannerNode(Node):
+    """Serves plan_poke for one scenario with one planner, both built once at start-up."""
+
+    def __init__(self, *, context: Context | None = None,
+                 parameter_overrides: list[Parameter] | None = None) -> None:
+        super().__init__(NODE_NAME, context=context, parameter_overrides=parameter_overrides)
+        try:
+            self.planner = self._configure()
+        except (SettingError, ScenarioError):
+            super().destroy_node()
+            raise
+        self.scenario: Scenario = self.planner.scenario
+        self.settings: PlannerSettings = self.planner.settings
+        self._busy = threading.Lock()
+        self._stop = threading.Event()
+        self._latest_pose: PoseStamped | None = None
+
+        group = ReentrantCallbackGroup()
+        self._status_pub = self.create_publisher(
+            DiagnosticStatus, PLANNER_STATUS_TOPIC, qos_for(PLANNER_STATUS_TOPIC))
+        self._path_pub = self.create_publisher(
+            Path, PLANNER_PATH_TOPIC, qos_for(PLANNER_PATH_TOPIC))
+        self._sequence_pub = self.create_publisher(
+            MultiDOFJointTrajectory, PLANNER_POKE_SEQUENCE_TOPIC,
+            qos_for(PLANNER_POKE_SEQUENCE_TOPIC))
+        self._graph_pub = self.create_publisher(
+            MarkerArray, PLANNER_GRAPH_TOPIC, qos_for(PLANNER_GRAPH_TOPIC))
+        self.create_subscription(PoseStamped, OBJECT_POSE_TOPIC, self._on_object_pose,
+                                 qos_for(OBJECT_POSE_TOPIC), callback_group=group)
+        self.create_service(GetPlan, PLAN_POKE_SERVICE, self._on_plan_poke,
+                            callback_group=group)
+        self.get_logger().info(
+            f'ready: {self.planner.name} in scenario {self.scenario.name} (time budget '
+            f'{self.settings.time_budget_s:g} s, seed {self.settings.seed}), serving '
+            f'{PLAN_POKE_SERVICE}')
+
+    def _configure(self) -> Planner:
+        """Declare every parameter (read-only) and build the planner they describe."""
+        own: PlannerNodeParameters = declare_settings(self, PlannerNodeParameters)
+        settings: PlannerSettings = declare_settings(self, PlannerSettings)
+        if own.planner not in planner_names():
+            raise SettingError(f"parameter 'planner': unknown planner {own.planner!r}; choose "
+                               f"one of {', '.join(planner_names())}")
+        try:
+            scenario = load_scenario(own.scenario)
+        except ScenarioError as exc:
+            raise ScenarioError(f"parameter 'scenario': {exc}") from None
+        return make_planner(own.planner, scenario, SimPropagator, settings)
+
+    def destroy_node(self) -> None:
+        """Stop a search in progress, release the planner's simulator, destroy the node."""
+        self._stop.set()
+        if self._busy.locked():
+            self.get_logger().info('shutting down: stopping the search in progress')
+        if self._busy.acquire(timeout=SHUTDOWN_WAIT_S):
+            self.planner.close()
+        super().destroy_node()
+
+    # --- callbacks ------------------------------------------------------------------------
+
+    def _on_object_pose(self, msg: PoseStamped) -> None:
+        self._latest_pose = msg  # validated when a request uses it
+
+    def _on_plan_poke(self, request: GetPlan.Request,
+                      response: GetPlan.Response) -> GetPlan.Response:
+        """Plan in this worker thread, or refuse at once while another request is planned."""
+        if not self._busy.acquire(blocking=False):
+            return self._answer(PlanningResult(PlanResult.INVALID_REQUEST, PLANNER_BUSY), None,
+                                response, busy=True)
+        try:
+            result, problem = self._plan(request)
+            if self._stop.is_set() or not self.context.ok():
+                return response  # shutting down: the search was cut short, nobody to tell
+            return self._answer(result, problem, response)
+        finally:
+            self._busy.release()
+
+    # --- request and answer ---------------------------------------------------------------
+
+    def _plan(self, request: GetPlan.Request) -> tuple[PlanningResult, PlanningProblem | None]:
+        """The planner's result for a request, or its rejection (then without a problem)."""
+        started = time.monotonic()
+        try:
+            problem = self._problem(request)
+        except _Rejection as exc:
+            return PlanningResult(exc.result, exc.reason,
+                                  stats=PlanningStats(time.monotonic() - started)), None
+        start, (gx, gy) = problem.start, problem.goal.position
+        self.get_logger().info(
+            f'planning from ({start.x:.3f}, {start.y:.3f}, yaw {start.yaw:.2f}) to '
+            f'({gx:.3f}, {gy:.3f}) ± {problem.goal.tolerance:.3f} m')
+        termination = _StoppableTermination(self.settings, self._stop)
+        return self.planner.solve(problem, termination), problem
+
+    def _problem(self, request: GetPlan.Request) -> PlanningProblem:
+        """The planning problem of a request; a rejection if it breaks the contract."""
+        start = self._start(request.start)
+        goal = _validated_pose(request.goal, 'goal ', PlanResult.INVALID_REQUEST)
+        try:
+            tolerance = validate_tolerance(request.tolerance, self.settings.goal_tolerance)
+        except ContractError as exc:
+            raise _Rejection(PlanResult.INVALID_REQUEST, str(exc)) from None
+        return PlanningProblem(self.scenario, start, GoalRegion(goal.position(), tolerance))
+
+    def _start(self, msg: PoseStamped) -> PlanarPose:
+        """The request's start, or the latest observed object pose if its frame is empty."""
+        if msg.header.frame_id:
+            return _validated_pose(msg, 'start ', PlanResult.INVALID_REQUEST)
+        latest = self._latest_pose
+        if latest is None:
+            raise _Rejection(PlanResult.INVALID_START, PLANNER_NO_POSE)
+        return _validated_pose(latest, f'latest pose on {OBJECT_POSE_TOPIC}: ',
+                              PlanResult.INVALID_START)
+
+    def _answer(self, result: PlanningResult, problem: PlanningProblem | None,
+                response: GetPlan.Response, busy: bool = False) -> GetPlan.Response:
+        """Fill the response and publish plan, graph and status; the status goes last."""
+        stamp = self.get_clock().now().to_msg()
+        height = self.scenario.object.half_height
+        response.plan.header = Header(stamp=stamp, frame_id=WORLD_FRAME)
+        if result.plan is not None:
+            response.plan = plan_to_path(result.plan, stamp, height)
+            self._path_pub.publish(response.plan)
+            self._sequence_pub.publish(plan_to_poke_sequence(result.plan, stamp))
+        if problem is not None and result.graph.poses:
+            self._graph_pub.publish(graph_markers(result.graph, problem.goal, stamp, height))
+        num_pokes = 0 if result.plan is None else result.plan.num_pokes
+        stats = result.stats
+        status = planner_status(result.status, result.reason, stats.planning_time_s, num_pokes,
+                                stats.num_nodes, busy=busy, simulated_pokes=stats.simulated_pokes,
+                                planner=self.planner.name, seed=self.settings.seed)
+        self._status_pub.publish(status_to_diagnostic(status))
+        summary = f'{result.status.value} in {stats.planning_time_s:.2f} s: {result.reason}'
+        if result.succeeded:
+            self.get_logger().info(summary)
+        else:  # rclpy fixes a log call's severity, hence two calls
+            self.get_logger().warning(summary)
+        return response
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run planner_node until Ctrl-C or shutdown; 1 if it cannot start with its parameters."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = PlannerNode()
+        spin_until_shutdown(node, MultiThreadedExecutor(num_threads=NUM_THREADS))
+    except (SettingError, ScenarioError) as exc:
+        rclpy.logging.get_logger(NODE_NAME).error(f'cannot start: {exc}')
+        return 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

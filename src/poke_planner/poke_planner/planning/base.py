@@ -1,0 +1,96 @@
+"""The interface every planner implements, and the problem checks they all share.
+
+A planner is built for one scenario (it builds and owns that scenario's propagator, which is
+costly to create) and answers `solve(problem)` with a `PlanningResult`. New planners (push,
+pick-and-place, a faster poke model) are new subclasses, registered by name in
+`poke_planner.planning` (the registry, above every planner: this module names none).
+"""
+from __future__ import annotations
+
+import abc
+import math
+
+import numpy as np
+
+from poke_interfaces_py.domain import PlanarPose, PlanResult
+from poke_interfaces_py.scenario import Scenario
+from poke_planner.planning.problem import PlanningProblem, PlanningResult, PlanningStats, Termination
+from poke_planner.planning.propagator import PropagatorFactory
+from poke_planner.planning.settings import PlannerSettings
+from poke_planner.planning.validity import PoseValidity
+
+
+START_CONTACT_TOLERANCE = 0.01  # m of footprint overlap accepted at the start (contact)
+
+
+class Planner(abc.ABC):
+    """Base class: validates the problem, runs `_solve`, fills in the planning time."""
+
+    name = ''
+
+    def __init__(self, scenario: Scenario, propagators: PropagatorFactory,
+                 settings: PlannerSettings = PlannerSettings()) -> None:
+        self.scenario = scenario
+        self.settings = settings
+        self.propagators = propagators
+        self.propagator = propagators(scenario)
+        self.validity = PoseValidity(scenario, settings.obstacle_clearance)
+        # A start is where the object really rests: it may touch an obstacle it grazed, so
+        # only overlaps deeper than the contact tolerance make it invalid.
+        self.start_validity = PoseValidity(scenario, -START_CONTACT_TOLERANCE)
+
+    @property
+    def reach(self) -> float:
+        """Farthest object centre (m from robot 1's base) with a contour point within arm_reach."""
+        size = self.scenario.object.size
+        return self.settings.arm_reach + math.hypot(size[0], size[1]) / 2.0
+
+    def close(self) -> None:
+        """Release the planner's propagator."""
+        self.propagator.close()
+
+    def solve(self, problem: PlanningProblem, termination: Termination | None = None,
+              seed: int | None = None) -> PlanningResult:
+        """Plan for `problem`; every random choice comes from a generator seeded with `seed`."""
+        termination = termination or Termination(self.settings.time_budget_s, self.settings.max_nodes)
+        rejection = self.check_problem(problem)
+        if rejection is not None:
+            status, reason = rejection
+            return PlanningResult(status, reason, stats=PlanningStats(termination.elapsed()))
+        rng = np.random.default_rng(self.settings.seed if seed is None else seed)
+        result = self._solve(problem, termination, rng)
+        result.stats.planning_time_s = termination.elapsed()
+        return result
+
+    @abc.abstractmethod
+    def _solve(self, problem: PlanningProblem, termination: Termination,
+               rng: np.random.Generator) -> PlanningResult:
+        """Plan for a validated problem."""
+
+    def check_problem(self, problem: PlanningProblem) -> tuple[PlanResult, str] | None:
+        """(INVALID_START or INVALID_GOAL, reason) if the problem cannot be planned, else None."""
+        start, goal = problem.start, problem.goal
+        problem_text = self.start_validity.problem(start)
+        if problem_text is not None:
+            return PlanResult.INVALID_START, f'start is invalid: {problem_text}'
+        base = self.scenario.poking_robot.base
+        if math.hypot(start.x - base[0], start.y - base[1]) > self.reach:
+            return (PlanResult.INVALID_START,
+                    f'start is out of robot 1\'s reach: no contour point is within '
+                    f'{self.settings.arm_reach:.2f} m of its base')
+        gx, gy = goal.position
+        if not all(math.isfinite(v) for v in (gx, gy, goal.tolerance)) or goal.tolerance <= 0.0:
+            return PlanResult.INVALID_GOAL, 'goal position or tolerance is not a finite positive number'
+        if not self.scenario.table.contains(gx, gy):
+            return PlanResult.INVALID_GOAL, f'goal ({gx:.3f}, {gy:.3f}) is off the table'
+        yaws = np.linspace(-math.pi, math.pi, 12, endpoint=False)
+        if not any(self.validity.is_valid(PlanarPose(gx, gy, float(yaw))) for yaw in yaws):
+            return (PlanResult.INVALID_GOAL,
+                    f'the object cannot rest at the goal ({gx:.3f}, {gy:.3f}) in any orientation: '
+                    f'{self.validity.problem(PlanarPose(gx, gy, 0.0))}')
+        gap = math.hypot(gx - base[0], gy - base[1]) - goal.tolerance
+        if gap > self.reach + self.settings.max_slide:
+            return (PlanResult.INVALID_GOAL,
+                    f'goal region is {gap:.2f} m from robot 1, farther than any poke can slide '
+                    f'the object ({self.reach + self.settings.max_slide:.2f} m)')
+        return None

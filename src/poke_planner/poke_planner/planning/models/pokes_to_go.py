@@ -1,0 +1,109 @@
+"""How many pokes the object still needs from each table position: value iteration on a model.
+
+Distance left is a poor guide where the arm is weak: in S6 the goal lies beyond robot 1's
+reach, and pokes aimed straight at it are radial, slow and short, so a search that follows
+the distance creeps up to the edge of the reach and stops there. What matters is from where
+a poke the arm can make lands in the goal, and from where a poke lands there, and so on.
+`PokesToGoMap` answers that on a coarse grid, before the search starts, with the random-poke
+data set as the motion model (displacements in the object's frame), the strike speed map as
+the arm's limits and the goal distance field as the obstacle map. States are (yaw bin, cell):
+which pokes the arm can make depends on which way the object faces. Predictions are coarse
+(2 cm, 22.5°), so the map is a guide for choosing what to simulate, not a bound.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from poke_interfaces_py.domain import PlanarPose
+from poke_interfaces_py.scenario import GoalRegion, Table
+from poke_planner.planning.models.goal_distance import GoalDistanceField
+from poke_planner.planning.models.poke_dataset import PokeDataset
+from poke_planner.planning.models.strike_speed_map import RADII, StrikeSpeedMap
+
+RESOLUTION = 0.02  # m per cell
+YAWS = 16  # object yaw bins (22.5°): the state is (yaw bin, cell)
+REACH_WITH_OBJECT = RADII[-1] + 0.15  # m: a striking point is within 0.15 m of the centre
+MAX_POKES = 20  # value iteration stops here; cells needing more count as unreachable
+
+
+class PokesToGoMap:
+    """Fewest predicted pokes from each pose to the goal region (inf: none found)."""
+
+    def __init__(self, table: Table, goal: GoalRegion, field: GoalDistanceField,
+                 dataset: PokeDataset, speed_map: StrikeSpeedMap, d_extend: float,
+                 speed_margin: float) -> None:
+        self._table = table
+        self._nx = max(1, round((table.x_max - table.x_min) / RESOLUTION))
+        self._ny = max(1, round((table.y_max - table.y_min) / RESOLUTION))
+        ix, iy = np.meshgrid(np.arange(self._nx), np.arange(self._ny), indexing='ij')
+        cx = table.x_min + RESOLUTION * (ix.ravel() + 0.5)
+        cy = table.y_min + RESOLUTION * (iy.ravel() + 0.5)
+        cells = self._nx * self._ny
+        in_goal = np.hypot(cx - goal.position[0], cy - goal.position[1]) <= goal.tolerance
+        self._pokes = np.full((YAWS, cells), np.inf)
+        self._pokes[:, in_goal] = 0.0
+        # Only cells the object may occupy and from which robot 1 may reach it start a poke.
+        base = speed_map.base
+        self._starts = np.flatnonzero(np.isfinite(field.distance(cx, cy))
+                                      & (np.hypot(cx - base[0], cy - base[1]) <= REACH_WITH_OBJECT))
+        sx0, sy0 = cx[self._starts, None], cy[self._starts, None]
+        # Per yaw bin: the state (yaw bin, cell) each poke from each start cell leads to
+        # (-1: into the goal, -2: unusable).
+        landings = []
+        for k in range(YAWS):
+            origin = PlanarPose(0.0, 0.0, self._yaw(k))
+            moved = dataset.predict(origin)
+            striking_x, striking_y, direction = dataset.strikes(origin, d_extend)
+            limit = speed_map.max_speed(sx0 + striking_x, sy0 + striking_y,
+                                        np.broadcast_to(direction, (len(sx0), len(direction))))
+            usable = dataset.rows[:, 1] <= (1.0 - speed_margin) * limit
+            lx, ly = sx0 + moved[:, 0], sy0 + moved[:, 1]
+            rows, columns = np.nonzero(usable)
+            clear = field.slide_is_clear(sx0[rows, 0], sy0[rows, 0], moved[columns, 0],
+                                         moved[columns, 1])
+            usable[rows[~clear], columns[~clear]] = False
+            cell = self._cell(lx, ly)
+            reached = np.hypot(lx - goal.position[0], ly - goal.position[1]) <= goal.tolerance
+            state = self._yaw_bin(moved[:, 2]) * cells + cell
+            landings.append(np.where(usable & reached, -1, np.where(
+                usable & (cell >= 0), state, -2)).astype(np.int32))
+        self._iterate(landings)
+
+    @staticmethod
+    def _yaw(k: int) -> float:
+        return -math.pi + 2.0 * math.pi * k / YAWS
+
+    @staticmethod
+    def _yaw_bin(yaw: np.ndarray) -> np.ndarray:
+        return np.round((np.asarray(yaw) + math.pi) / (2.0 * math.pi / YAWS)).astype(int) % YAWS
+
+    def _cell(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Flat cell index of each position (-2 off the grid)."""
+        i = np.floor((x - self._table.x_min) / RESOLUTION).astype(int)
+        j = np.floor((y - self._table.y_min) / RESOLUTION).astype(int)
+        inside = (i >= 0) & (i < self._nx) & (j >= 0) & (j < self._ny)
+        return np.where(inside, i * self._ny + j, -2)
+
+    def _iterate(self, landings: list[np.ndarray]) -> None:
+        """Bellman updates pokes(s) = 1 + min over feasible pokes of pokes(landing), where
+        `landings[k]` holds the landing state of each poke from each start cell at yaw bin k."""
+        for _ in range(MAX_POKES):
+            # Index -1 (into the goal) reads 0, index -2 (unusable) reads inf.
+            extended = np.concatenate([self._pokes.ravel(), [np.inf, 0.0]])
+            changed = False
+            for k, landing in enumerate(landings):
+                current = self._pokes[k, self._starts]
+                updated = np.minimum(current, 1.0 + extended[landing].min(axis=1))
+                changed |= not np.array_equal(updated, current)
+                self._pokes[k, self._starts] = updated
+            if not changed:
+                break
+
+    def pokes_to_go(self, x: np.ndarray | float, y: np.ndarray | float,
+                    yaw: np.ndarray | float) -> np.ndarray:
+        """Predicted fewest pokes from each pose (0 in the goal, inf: none found)."""
+        cell = self._cell(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        value = self._pokes[self._yaw_bin(yaw), np.maximum(cell, 0)]
+        return np.where(cell >= 0, value, np.inf)

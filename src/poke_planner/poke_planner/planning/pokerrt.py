@@ -1,0 +1,132 @@
+"""PokeRRT (SPEC §6): a kinodynamic RRT over resting object poses with a simulator in the loop.
+
+Two departures from SPEC §6, both for S6, where the goal lies beyond the arm's reach:
+uniform samples stay within robot 1's reach (`ConfigurationSampler`), and the goal sample's
+"nearest node" skips nodes whose extension towards the goal already failed
+(`PokeTree.record_extension`).
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from poke_interfaces_py.domain import PlanarPose, PlanResult, PokeAction
+from poke_interfaces_py.geometry import distance, make_poke
+from poke_interfaces_py.outcome import Infeasibility
+from poke_planner.planning.actions import candidate_contacts, sample_speeds
+from poke_planner.planning.base import Planner
+from poke_planner.planning.problem import PlanningProblem, PlanningResult, PlanningStats, Termination
+from poke_planner.planning.sampling import ConfigurationSampler
+from poke_planner.planning.tree import PokeTree, fewest_pokes
+
+MIN_PROGRESS = 1e-3  # a poke that moves the object less than this (m) adds no node
+
+
+class PokeRRT(Planner):
+    """Grow a tree of poses by the poke that lands closest to q_rand; stop in the goal."""
+
+    name = 'pokerrt'
+
+    def _solve(self, problem: PlanningProblem, termination: Termination,
+               rng: np.random.Generator) -> PlanningResult:
+        tree = PokeTree(problem.start, self.settings.yaw_weight)
+        stats = PlanningStats()
+        goal_nodes = self.grow(tree, problem, termination, rng, stats, stop_at_goal=True)
+        return self.result(tree, goal_nodes, termination, stats)
+
+    def grow(self, tree: PokeTree, problem: PlanningProblem, termination: Termination,
+             rng: np.random.Generator, stats: PlanningStats, stop_at_goal: bool) -> list[int]:
+        """Extend `tree` until a node reaches the goal (or termination); the goal nodes found."""
+        sampler = self.sampler(problem, rng, self.settings.goal_bias)
+        goal_nodes: list[int] = []
+        while not termination.should_stop(len(tree)):
+            stats.iterations += 1
+            target, is_goal = sampler.sample()
+            near = tree.nearest(target, position_only=is_goal, towards_goal=is_goal)
+            if near is None:
+                if is_goal and tree.active[:len(tree)].any():
+                    continue  # every node failed towards the goal: explore until one is added
+                break
+            actions = self.candidate_actions(tree.nodes[near].pose, target, rng)
+            weight = 0.0 if is_goal else self.settings.yaw_weight
+            new = self.extend(tree, near, actions, lambda pose: distance(pose, target, weight),
+                              problem, termination, stats)
+            tree.record_extension(near, new is not None, self.settings.max_extension_failures,
+                                  towards_goal=is_goal)
+            if new is not None and problem.goal.contains(tree.nodes[new].pose):
+                goal_nodes.append(new)
+                if stop_at_goal:
+                    break
+        return goal_nodes
+
+    def candidate_actions(self, pose: PlanarPose, target: PlanarPose,
+                          rng: np.random.Generator) -> list[PokeAction]:
+        """Cone-filtered contact points with speeds drawn within their feasible range."""
+        settings, height = self.settings, self.scenario.object.half_height
+        actions = []
+        for point, normal in candidate_contacts(pose, target, self.scenario.object.size,
+                                                settings, rng):
+            probe = make_poke(point, normal, 1.0, settings.d_extend, height)
+            limit = self.propagator.max_speed(pose, probe)
+            if isinstance(limit, Infeasibility):
+                continue
+            actions += [make_poke(point, normal, speed, settings.d_extend, height)
+                        for speed in sample_speeds(limit, settings, rng)]
+        return actions
+
+    def sampler(self, problem: PlanningProblem, rng: np.random.Generator,
+                goal_bias: float) -> ConfigurationSampler:
+        base = self.scenario.poking_robot.base
+        return ConfigurationSampler(self.scenario.table, problem.goal, goal_bias,
+                                    self.settings.sample_margin, rng, (base[0], base[1]),
+                                    self.reach)
+
+    def extend(self, tree: PokeTree, near: int, actions: list[PokeAction],
+               score: Callable[[PlanarPose], float], problem: PlanningProblem,
+               termination: Termination, stats: PlanningStats) -> int | None:
+        """Simulate `actions` from node `near`; add the valid result of lowest `score` (its
+        distance to q_rand), or the first result inside the goal region."""
+        start = tree.nodes[near].pose
+        best: tuple[float, PlanarPose, PokeAction] | None = None
+        for action in actions:
+            if termination.out_of_time():
+                break
+            outcome = self.propagator.propagate(start, action)
+            if outcome.infeasibility is None:
+                stats.simulated_pokes += 1
+            if not outcome.ok or outcome.final_pose.distance_to(start) < MIN_PROGRESS:
+                continue
+            pose = outcome.final_pose
+            if not self.validity.is_valid(pose):
+                continue
+            if problem.goal.contains(pose):
+                best = (-1.0, pose, action)
+                break
+            d = score(pose)
+            if best is None or d < best[0]:
+                best = (d, pose, action)
+        if best is None:
+            return None
+        return tree.add(best[1], near, best[2])
+
+    def result(self, tree: PokeTree, goal_nodes: list[int], termination: Termination,
+               stats: PlanningStats) -> PlanningResult:
+        stats.num_nodes = len(tree)
+        if goal_nodes:
+            best = fewest_pokes(tree, goal_nodes)
+            plan = tree.plan_to(best)
+            return PlanningResult(PlanResult.SUCCESS,
+                                  f'found a plan with {plan.num_pokes} pokes', plan, stats,
+                                  tree.snapshot(tree.path_to(best)))
+        if termination.out_of_time():
+            return PlanningResult(
+                PlanResult.TIMEOUT,
+                f'no plan within the {termination.time_budget_s:.1f} s time budget '
+                f'({len(tree)} nodes, {stats.simulated_pokes} simulated pokes)',
+                stats=stats, graph=tree.snapshot())
+        limit = (f'the node limit of {termination.max_nodes} nodes' if len(tree) >= termination.max_nodes
+                 else 'every node of the tree failed to extend')
+        return PlanningResult(
+            PlanResult.NO_PLAN, f'no plan: {limit} ({stats.simulated_pokes} simulated pokes)',
+            stats=stats, graph=tree.snapshot())

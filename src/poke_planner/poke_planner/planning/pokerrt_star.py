@@ -1,0 +1,298 @@
+"""PokeRRT* (journal version): an informed PokeRRT that keeps improving its plan's poke count.
+
+It grows one tree of simulated resting poses, like PokeRRT, and after the first solution goes
+on for up to `refine_time_s` (less once the plan has as few pokes as the poke model predicts
+from the start), returning the plan with the fewest pokes. What it adds:
+- Δq proposals: the random-poke data set predicts q'_new = q_near ⊕ Δq for each of its pokes
+  (a poke's displacement in the object's frame barely depends on where the object rests:
+  3 mm median error on 10 cm pokes), the strike speed map says which of them the arm can make
+  at q_near, and the goal distance field which slides stay clear of obstacles. The best
+  `delta_q_proposals` predictions are re-simulated as edges; cone-filtered candidates (as in
+  PokeRRT) are the fall-back when none is valid.
+- choose-parent by poke count: for the goal sample, the node with the fewest pokes so far plus
+  predicted pokes to go (one of its untried proposals, then the `PokesToGoMap` from where that
+  lands): a best-first (A*-like) search whose successors are generated a few at a time, best
+  predicted first, and every valid one joins the tree. For a uniform q_rand, among the nodes
+  within r of it (r = mean displacement of random pokes) the one with the fewest pokes.
+- rewiring by poke count: a new node makes every node within `rewire_radius_fraction` · r of
+  it that needs more pokes inactive (and is dropped itself if such a node needs no more), and
+  nodes that cannot beat the best plan even if every further poke went as far as the farthest
+  random poke are never extended (branch and bound, with the obstacle-aware distance left).
+Departure from the journal, on purpose: kinodynamic edges cannot be reconnected exactly, so
+"rewiring" prunes dominated nodes instead of re-parenting them (the idea of SST's witnesses).
+The plan returned never has more pokes than the tree's first solution (`initial_pokes`).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from poke_interfaces_py.domain import PlanarPose, PokeAction
+from poke_interfaces_py.geometry import distance
+from poke_interfaces_py.outcome import Infeasibility
+from poke_interfaces_py.scenario import GoalRegion, Scenario
+from poke_planner.planning.models.goal_distance import GoalDistanceField
+from poke_planner.planning.models.poke_dataset import (
+    PokeDataset, load_or_compute_speed_map, load_or_generate,
+)
+from poke_planner.planning.models.pokes_to_go import PokesToGoMap
+from poke_planner.planning.models.strike_speed_map import StrikeSpeedMap
+from poke_planner.planning.pokerrt import MIN_PROGRESS, PokeRRT
+from poke_planner.planning.problem import (
+    PlanningProblem, PlanningResult, PlanningStats, Termination,
+)
+from poke_planner.planning.propagator import PropagatorFactory
+from poke_planner.planning.settings import PlannerSettings
+from poke_planner.planning.tree import PokeTree
+
+
+@dataclass
+class _Proposals:
+    """Every data-set poke predicted from one node, and which of them were simulated."""
+
+    predicted: np.ndarray  # (n, 3) resting poses q_near ⊕ Δq
+    left: np.ndarray  # distance left to the goal from each
+    after: np.ndarray  # predicted pokes to go from each (0 inside the goal region)
+    usable: np.ndarray  # reachable speed, slide clear of obstacles and table edges
+    tried: np.ndarray
+
+    def pokes_left(self) -> float:
+        """1 + the fewest pokes to go after an untried usable proposal (inf if none is left)."""
+        open_ = self.usable & ~self.tried
+        return 1.0 + float(self.after[open_].min()) if open_.any() else math.inf
+
+
+@dataclass
+class _Search:
+    """The state of one request's search."""
+
+    problem: PlanningProblem
+    termination: Termination
+    tree: PokeTree
+    field: GoalDistanceField
+    pokes_to_go: PokesToGoMap
+    rng: np.random.Generator
+    stats: PlanningStats
+    goal_nodes: list[int] = field(default_factory=list)
+    best: float = math.inf  # pokes of the best plan found so far
+    proposals: dict[int, _Proposals] = field(default_factory=dict)
+
+
+class PokeRRTStar(PokeRRT):
+    name = 'pokerrt_star'
+
+    def __init__(self, scenario: Scenario, propagators: PropagatorFactory,
+                 settings: PlannerSettings = PlannerSettings()) -> None:
+        super().__init__(scenario, propagators, settings)
+        self._dataset: PokeDataset | None = None
+        self._speed_map: StrikeSpeedMap | None = None
+        self._goal_maps: tuple[GoalRegion, GoalDistanceField, PokesToGoMap] | None = None
+
+    @property
+    def dataset(self) -> PokeDataset:
+        """The random-poke data set, loaded or generated on first use."""
+        if self._dataset is None:
+            self._dataset = load_or_generate(self.scenario, self.settings, self.propagators)
+        return self._dataset
+
+    @property
+    def speed_map(self) -> StrikeSpeedMap:
+        """Robot 1's strike speed limits, loaded or computed on first use."""
+        if self._speed_map is None:
+            self._speed_map = load_or_compute_speed_map(self.scenario, self.settings,
+                                                        self.propagators)
+        return self._speed_map
+
+    def goal_maps(self, goal: GoalRegion) -> tuple[GoalDistanceField, PokesToGoMap]:
+        """The distance field and pokes-to-go map of `goal`, kept while requests ask for the
+        same goal (building them takes one to two seconds)."""
+        if self._goal_maps is None or self._goal_maps[0] != goal:
+            field_ = GoalDistanceField(self.scenario, goal)
+            pokes_to_go = PokesToGoMap(self.scenario.table, goal, field_, self.dataset,
+                                       self.speed_map, self.settings.d_extend,
+                                       self.settings.speed_margin)
+            self._goal_maps = (goal, field_, pokes_to_go)
+        return self._goal_maps[1], self._goal_maps[2]
+
+    def _solve(self, problem: PlanningProblem, termination: Termination,
+               rng: np.random.Generator) -> PlanningResult:
+        field_, pokes_to_go = self.goal_maps(problem.goal)
+        search = _Search(problem, termination, PokeTree(problem.start, self.settings.yaw_weight),
+                         field_, pokes_to_go, rng, PlanningStats())
+        self.improve(search, deadline=math.inf, stop_at_goal=True)
+        if search.goal_nodes:
+            search.stats.initial_pokes = int(search.best)
+            start = problem.start
+            predicted = float(pokes_to_go.pokes_to_go(start.x, start.y, start.yaw))
+            self.improve(search, termination.elapsed() + self.settings.refine_time_s,
+                         stop_at_goal=False,
+                         good_enough=predicted if math.isfinite(predicted) else 0.0)
+        return self.result(search.tree, search.goal_nodes, termination, search.stats)
+
+    def improve(self, search: _Search, deadline: float, stop_at_goal: bool,
+                good_enough: float = 0.0) -> None:
+        """Grow the tree towards plans with fewer pokes than the best so far until `deadline`
+        (or the first goal node, with `stop_at_goal`), or until the best plan has no more than
+        `good_enough` pokes (like OMPL's cost threshold: the refinement stops at the poke
+        model's prediction from the start, which search rarely beats)."""
+        tree, termination, settings = search.tree, search.termination, self.settings
+        goal_bias = settings.star_goal_bias if stop_at_goal else settings.refine_goal_bias
+        sampler = self.sampler(search.problem, search.rng, goal_bias)
+        while (termination.elapsed() < deadline and search.best > good_enough
+               and not termination.should_stop(len(tree))):
+            search.stats.iterations += 1
+            target, is_goal = sampler.sample()
+            near = self.choose_parent(search, target, is_goal)
+            if near is None:
+                break  # no node can lead to a plan with fewer pokes
+            if is_goal:
+                added = self.expand_towards_goal(search, near)
+            else:
+                added = self.extend_towards(search, near, target)
+            tree.record_extension(near, bool(added), self.settings.max_extension_failures)
+            reached = [i for i in added if search.problem.goal.contains(tree.nodes[i].pose)]
+            if reached:
+                search.goal_nodes += reached
+                search.best = min(search.best, min(tree.nodes[i].pokes for i in reached))
+                if stop_at_goal:
+                    return
+
+    def expand_towards_goal(self, search: _Search, near: int) -> list[int]:
+        """Simulate the best untried proposals of node `near` (cone candidates towards the goal
+        when it has none left); every valid result joins the tree. The nodes added."""
+        proposals = self.proposals(search, near)
+        open_ = np.flatnonzero(proposals.usable & ~proposals.tried)
+        chosen = open_[np.lexsort((proposals.left[open_], proposals.after[open_]))]
+        chosen = chosen[:self.settings.delta_q_proposals]
+        proposals.tried[chosen] = True
+        pose = search.tree.nodes[near].pose
+        actions = self.dataset_pokes(pose, chosen)
+        if not actions:
+            goal = PlanarPose(*search.problem.goal.position, 0.0)
+            actions = self.candidate_actions(pose, goal, search.rng)
+        added = []
+        for action in actions:
+            if search.termination.out_of_time():
+                break
+            new = self.add_outcome(search, near, action)
+            if new is not None:
+                added.append(new)
+                if search.problem.goal.contains(search.tree.nodes[new].pose):
+                    break
+        return added
+
+    def extend_towards(self, search: _Search, near: int, target: PlanarPose) -> list[int]:
+        """PokeRRT's extension towards a uniform q_rand, trying the proposals predicted to land
+        closest to it before cone candidates. The node added, if any."""
+        proposals = self.proposals(search, near)
+        pose = search.tree.nodes[near].pose
+        gap = np.hypot(proposals.predicted[:, 0] - target.x, proposals.predicted[:, 1] - target.y)
+        order = np.flatnonzero(proposals.usable)
+        chosen = order[np.argsort(gap[order])][:self.settings.delta_q_proposals]
+        weight = self.settings.yaw_weight
+        for actions in (self.dataset_pokes(pose, chosen),
+                        self.candidate_actions(pose, target, search.rng)):
+            new = self.extend(search.tree, near, actions, lambda q: distance(q, target, weight),
+                              search.problem, search.termination, search.stats)
+            if new is not None:
+                return [new] if self.keep(search, new) else []
+        return []
+
+    def add_outcome(self, search: _Search, near: int, action: PokeAction) -> int | None:
+        """Simulate `action` from node `near` and add the result if it is valid and new."""
+        start = search.tree.nodes[near].pose
+        outcome = self.propagator.propagate(start, action)
+        if outcome.infeasibility is None:
+            search.stats.simulated_pokes += 1
+        if (not outcome.ok or outcome.final_pose.distance_to(start) < MIN_PROGRESS
+                or not self.validity.is_valid(outcome.final_pose)):
+            return None
+        new = search.tree.add(outcome.final_pose, near, action)
+        return new if self.keep(search, new) else None
+
+    def keep(self, search: _Search, new: int) -> bool:
+        """Rewire around node `new`; False if it is dominated and was deactivated (a node in
+        the goal region is always kept)."""
+        radius = self.settings.rewire_radius_fraction * self.dataset.mean_displacement
+        return (self.rewire(search.tree, new, radius)
+                or search.problem.goal.contains(search.tree.nodes[new].pose))
+
+    def choose_parent(self, search: _Search, target: PlanarPose, is_goal: bool) -> int | None:
+        """The node to extend towards `target` (see the module docstring), or None when no
+        active node can still lead to a plan with fewer pokes than the best one."""
+        tree, dataset = search.tree, self.dataset
+        poses = tree.poses()
+        pokes = tree.poke_counts()
+        left = search.field.distance(poses[:, 0], poses[:, 1])
+        lower_bound = pokes + np.maximum(1, np.ceil(left / (1.2 * dataset.max_displacement)))
+        usable = tree.active[:len(tree)] & (lower_bound < search.best)
+        if not usable.any():
+            return None
+        candidates = np.flatnonzero(usable)
+        if is_goal:
+            score = pokes[candidates] + np.array([self.proposals(search, int(i)).pokes_left()
+                                                  for i in candidates])
+            return int(candidates[np.lexsort((left[candidates], score))[0]])
+        distances = tree.distances(target, position_only=True)[candidates]
+        near = distances <= dataset.mean_displacement
+        if near.any():
+            close = candidates[near]
+            return int(close[np.lexsort((distances[near], pokes[close]))[0]])
+        return int(candidates[np.argmin(distances)])
+
+    def proposals(self, search: _Search, node: int) -> _Proposals:
+        """Every data-set poke applied at node `node`, predicted once per node."""
+        if node not in search.proposals:
+            pose, dataset, settings = search.tree.nodes[node].pose, self.dataset, self.settings
+            predicted = dataset.predict(pose)
+            striking_x, striking_y, direction = dataset.strikes(pose, settings.d_extend)
+            limit = self.speed_map.max_speed(striking_x, striking_y, direction)
+            usable = (dataset.rows[:, 1] <= (1.0 - settings.speed_margin) * limit) & \
+                search.field.slide_is_clear(pose.x, pose.y, predicted[:, 0] - pose.x,
+                                            predicted[:, 1] - pose.y)
+            goal = search.problem.goal
+            in_goal = np.hypot(predicted[:, 0] - goal.position[0],
+                               predicted[:, 1] - goal.position[1]) <= goal.tolerance
+            after = np.where(in_goal, 0.0, search.pokes_to_go.pokes_to_go(*predicted.T))
+            search.proposals[node] = _Proposals(
+                predicted, search.field.distance(predicted[:, 0], predicted[:, 1]), after,
+                usable, np.zeros(len(predicted), dtype=bool))
+        return search.proposals[node]
+
+    def dataset_pokes(self, pose: PlanarPose, rows: np.ndarray) -> list[PokeAction]:
+        """The data set's pokes `rows` applied to the object at `pose`, each at most
+        `speed_margin` below the arm's exact limit there: the map only predicts the limit, and
+        the executor needs the margin when it re-anchors a poke to the observed pose. A poke
+        the map let through too fast is slowed down to the margin (it slides a little less
+        than predicted, and is simulated anyway)."""
+        settings, height = self.settings, self.scenario.object.half_height
+        actions = []
+        for row in rows:
+            action = self.dataset.action(int(row), pose, settings.d_extend, height)
+            limit = self.propagator.max_speed(pose, action)
+            if isinstance(limit, Infeasibility):
+                continue
+            top = (1.0 - settings.speed_margin) * limit
+            if action.speed > top >= settings.speed_min:
+                action = dataclasses.replace(action, speed=top)
+            if action.speed <= top:
+                actions.append(action)
+        return actions
+
+    @staticmethod
+    def rewire(tree: PokeTree, new: int, radius: float) -> bool:
+        """Deactivate the nodes within `radius` of node `new` that need more pokes than it;
+        if one of them needs no more pokes, deactivate `new` instead. False if `new` lost."""
+        node = tree.nodes[new]
+        close = tree.distances(node.pose, position_only=True) <= radius
+        close[new] = False
+        pokes = tree.poke_counts()
+        active = tree.active[:len(tree)]
+        if (close & active & (pokes <= node.pokes)).any():
+            tree.active[new] = False
+            return False
+        active &= ~(close & (pokes > node.pokes))
+        return True

@@ -1,0 +1,132 @@
+"""Planner parameters, with the defaults and ranges of config/planner.yaml (documented there)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from poke_interfaces_py.settings import SettingError, check_settings, setting
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """Every tunable of PokeRRT and PokeRRT*; see config/planner.yaml for their meaning."""
+
+    goal_bias: float = setting(
+        0.3,
+        'probability that q_rand is the goal instead of a uniform sample of the table within '
+        'robot 1\'s reach, in [0, 1]',
+        0.0, 1.0)
+    cone_half_angle_deg: float = setting(
+        35.0,
+        'half angle of the cone behind the object, seen from q_rand, in which contact points are '
+        'kept (degrees, (0, 90])',
+        0.1, 90.0)
+    contour_samples: int = setting(
+        24,
+        'contour points sampled per extension, before the cone and corner filters',
+        1, 1000)
+    corner_margin: float = setting(
+        0.01,
+        'contact points closer than this to a corner of the object are dropped (m)',
+        0.0, 0.1)
+    d_extend: float = setting(
+        0.03,
+        'distance of the striking point outside the contour along the outward normal (m)',
+        0.001, 0.2)
+    speed_min: float = setting(
+        0.3, 'slowest end-effector strike speed (m/s)',
+        0.01, 3.0)
+    speed_max: float = setting(
+        1.0, 'fastest end-effector strike speed (m/s)',
+        0.01, 3.0)
+    speed_margin: float = setting(
+        0.05,
+        'fraction below the fastest feasible speed that planned strikes keep, so a poke '
+        're-anchored to a slightly different resting pose stays within the joint limits',
+        0.0, 0.5)
+    speeds_per_point: int = setting(
+        3,
+        'strike speeds tried per kept contact point (the first is the fastest feasible one)',
+        1, 100)
+    goal_tolerance: float = setting(
+        0.05,
+        'goal region radius used when a request gives tolerance <= 0 (m)',
+        0.001, 1.0)
+    time_budget_s: float = setting(
+        240.0,
+        'wall-clock planning budget per request (s); TIMEOUT when it runs out',
+        0.01, 86400.0)
+    max_nodes: int = setting(
+        5000,
+        'node limit of the planning graph per request; NO_PLAN when it is reached',
+        1, 10_000_000)
+    seed: int = setting(
+        0,
+        'seed of the random generator; every request uses it, so the same request gives the same '
+        'plan',
+        0, 2**31 - 1)
+    yaw_weight: float = setting(
+        0.2,
+        'weight of the yaw difference in the SE(2) distance sqrt(dx^2 + dy^2 + (w dyaw)^2) '
+        '(m/rad)',
+        0.0, 10.0)
+    sample_margin: float = setting(
+        0.05,
+        'uniform samples of q_rand keep this far inside the table edges (m)',
+        0.0, 0.5)
+    obstacle_clearance: float = setting(
+        0.005,
+        'the object footprint is grown by this much when tested against obstacles (m)',
+        0.0, 0.1)
+    arm_reach: float = setting(
+        0.85,
+        'reach of robot 1 from its base: starts whose nearest contour point is farther are '
+        'refused (m)',
+        0.1, 3.0)
+    max_slide: float = setting(
+        0.25,
+        'farthest a single poke slides the object: goals farther than reach + this are refused '
+        '(m)',
+        0.01, 3.0)
+    max_extension_failures: int = setting(
+        8,
+        'a node whose extension fails this many times in a row is no longer chosen as nearest',
+        1, 10000)
+    # PokeRRT* only
+    dataset_size: int = setting(
+        300,
+        'PokeRRT* only: random pokes simulated for the displacement data set',
+        1, 100000)
+    delta_q_proposals: int = setting(
+        12,
+        'PokeRRT* only: data-set predictions re-simulated per extension (closest to q_rand, '
+        'or fewest predicted pokes to go for the goal sample)',
+        0, 1000)
+    star_goal_bias: float = setting(
+        0.5,
+        'PokeRRT* only: probability that q_rand is the goal, in [0, 1]; its goal samples run '
+        'the informed best-first expansion',
+        0.0, 1.0)
+    refine_time_s: float = setting(
+        2.0,
+        'PokeRRT* only: longest time spent after the first solution looking for fewer pokes '
+        '(s); the search stops sooner once the plan has as few pokes as the poke model predicts',
+        0.0, 3600.0)
+    refine_goal_bias: float = setting(
+        0.9,
+        'PokeRRT* only: star_goal_bias while refining, in [0, 1]',
+        0.0, 1.0)
+    rewire_radius_fraction: float = setting(
+        0.2,
+        'PokeRRT* only: rewiring radius as a fraction of the mean random-poke displacement',
+        0.0, 10.0)
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+        if self.speed_min > self.speed_max:
+            raise SettingError(f'need speed_min <= speed_max, got {self.speed_min}, '
+                               f'{self.speed_max}')
+
+    @property
+    def cone_half_angle(self) -> float:
+        return math.radians(self.cone_half_angle_deg)

@@ -1,0 +1,1 @@
+"""Tooling above the nodes: launcher, the one stack client, demo and benchmarks."""

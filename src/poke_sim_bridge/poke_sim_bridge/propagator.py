@@ -1,0 +1,31 @@
+"""The simulator as the planners' forward model (`poke_planner.planning.propagator.Propagator`)."""
+from __future__ import annotations
+
+from poke_interfaces_py.domain import PlanarPose, PokeAction
+from poke_interfaces_py.outcome import Infeasibility, PokeOutcome
+from poke_interfaces_py.scenario import Scenario
+from poke_sim_bridge.poke import PokeSettings, PokeSimulator
+from poke_sim_bridge.world import PokeWorld
+
+
+class SimPropagator:
+    """Simulates each poke in its own DIRECT PyBullet world of the scenario."""
+
+    def __init__(self, scenario: Scenario, settings: PokeSettings = PokeSettings()) -> None:
+        self.world = PokeWorld(scenario)
+        self.simulator = PokeSimulator(self.world, settings)
+
+    def propagate(self, start: PlanarPose, action: PokeAction) -> PokeOutcome:
+        return self.simulator.simulate(start, action)
+
+    def max_speed(self, start: PlanarPose, action: PokeAction) -> float | Infeasibility:
+        return self.simulator.max_speed(start, action)
+
+    def close(self) -> None:
+        self.world.close()
+
+    def __enter__(self) -> SimPropagator:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,81 @@
+"""Every node declares its parameters the same way, tested in-process (no ROS processes).
+
+Each node class takes `context` and `parameter_overrides`, as rclpy's own tests build nodes:
+a test gives it a private Context and the values a user would pass with `-p`.
+"""
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+import rclpy
+from rcl_interfaces.msg import ParameterType
+from rclpy.context import Context
+from rclpy.parameter import Parameter
+
+from poke_interfaces_py.settings import SettingError
+from poke_planner.nodes.executor_node import ExecutorNode
+from poke_planner.nodes.planner_node import PlannerNode
+from poke_planner.nodes.recorder_node import RecorderNode
+from poke_sim_bridge.sim_bridge_node import SimBridgeNode
+
+pytestmark = pytest.mark.unit
+
+
+@pytest.fixture
+def context() -> Iterator[Context]:
+    context = Context()
+    rclpy.init(context=context, domain_id=0)
+    yield context
+    rclpy.try_shutdown(context=context)
+
+
+def build(node_class: type, context: Context, **values: object):
+    return node_class(context=context,
+                      parameter_overrides=[Parameter(n, value=v) for n, v in values.items()])
+
+
+@pytest.mark.parametrize('node_class, name, value, message', [
+    (PlannerNode, 'goal_bias', 2.0, 'goal_bias must be in [0, 1], got 2.0'),
+    (PlannerNode, 'seed', -1, 'seed must be in [0, 2147483647], got -1'),
+    (PlannerNode, 'max_nodes', 'many', "parameter 'max_nodes' must be an integer, got 'many'"),
+    (ExecutorNode, 'replan_position_m', -1.0, 'replan_position_m must be in [0.001, 1]'),
+    (ExecutorNode, 'max_replans', 2.5, "parameter 'max_replans' must be an integer, got 2.5"),
+    (SimBridgeNode, 'pose_rate_hz', 5.0, 'pose_rate_hz must be in [30, 1000], got 5.0'),
+    (SimBridgeNode, 'disturbance.seed', -3, 'disturbance.seed must be in [0, 2147483647]'),
+    (RecorderNode, 'topics', ['/nope'], "parameter 'topics' must list topics of the stack"),
+], ids=['planner-range', 'planner-seed', 'planner-type', 'executor-range', 'executor-type',
+        'sim-range', 'sim-nested', 'recorder'])
+def test_a_bad_value_is_refused_at_construction_naming_the_parameter(
+        context, tmp_path, node_class, name, value, message):
+    extra = {'output': str(tmp_path / 'bag')} if node_class is RecorderNode else {}
+    with pytest.raises(SettingError) as refused:
+        build(node_class, context, **extra, **{name: value})
+    assert message in str(refused.value)
+
+
+def test_a_number_parameter_takes_an_integer_and_keeps_its_type_and_range(context):
+    node = build(ExecutorNode, context, goal_timeout_s=120, max_replans=3)
+    try:
+        assert node.parameters.goal_timeout_s == 120.0
+        assert node.get_parameter('goal_timeout_s').type_ is Parameter.Type.DOUBLE
+        descriptor = node.describe_parameter('goal_timeout_s')
+        assert descriptor.type == ParameterType.PARAMETER_DOUBLE and descriptor.read_only
+        assert (descriptor.floating_point_range[0].from_value,
+                descriptor.floating_point_range[0].to_value) == (1.0, 86400.0)
+        assert node.describe_parameter('max_replans').integer_range[0].to_value == 1000
+    finally:
+        node.destroy_node()
+
+
+def test_the_planner_parameter_offers_the_registrys_planners(context):
+    node = build(PlannerNode, context, planner='pokerrt')
+    try:
+        assert node.planner.name == 'pokerrt'
+        description = node.describe_parameter('planner').description
+        assert 'pokerrt' in description and 'pokerrt_star' in description
+    finally:
+        node.destroy_node()
+    with pytest.raises(SettingError, match="unknown planner 'rrt'; choose one of pokerrt, "
+                                           'pokerrt_star'):
+        build(PlannerNode, context, planner='rrt')
