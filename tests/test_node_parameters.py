@@ -43,9 +43,11 @@ def build(node_class: type, context: Context, **values: object):
     (ExecutorNode, 'max_replans', 2.5, "parameter 'max_replans' must be an integer, got 2.5"),
     (SimBridgeNode, 'pose_rate_hz', 5.0, 'pose_rate_hz must be in [30, 1000], got 5.0'),
     (SimBridgeNode, 'disturbance.seed', -3, 'disturbance.seed must be in [0, 2147483647]'),
+    (PlannerNode, 'scenario', 's9', "parameter 'scenario': "),
+    (SimBridgeNode, 'scenario', 's9', "parameter 'scenario': "),
     (RecorderNode, 'topics', ['/nope'], "parameter 'topics' must list topics of the stack"),
 ], ids=['planner-range', 'planner-seed', 'planner-type', 'executor-range', 'executor-type',
-        'sim-range', 'sim-nested', 'recorder'])
+        'sim-range', 'sim-nested', 'planner-scenario', 'sim-scenario', 'recorder-topics'])
 def test_a_bad_value_is_refused_at_construction_naming_the_parameter(
         context, tmp_path, node_class, name, value, message):
     extra = {'output': str(tmp_path / 'bag')} if node_class is RecorderNode else {}
@@ -79,3 +81,8 @@ def test_the_planner_parameter_offers_the_registrys_planners(context):
     with pytest.raises(SettingError, match="unknown planner 'rrt'; choose one of pokerrt, "
                                            'pokerrt_star'):
         build(PlannerNode, context, planner='rrt')
+
+
+def test_a_recorder_refuses_an_output_that_exists_as_a_parameter_error(context, tmp_path):
+    with pytest.raises(SettingError, match="parameter 'output': .* exists already"):
+        build(RecorderNode, context, output=str(tmp_path))

@@ -1,9 +1,13 @@
-"""Spinning a node until shutdown, with the one rclpy shutdown race every node's main() meets."""
+"""Running a node: every node's main(), and spinning with the one rclpy shutdown race it meets."""
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import rclpy
 from rclpy.executors import Executor, ExternalShutdownException
 from rclpy.node import Node
+
+from poke_interfaces_py.settings import SettingError
 
 
 def spin_until_shutdown(node: Node, executor: Executor | None = None) -> None:
@@ -21,3 +25,28 @@ def spin_until_shutdown(node: Node, executor: Executor | None = None) -> None:
         if rclpy.ok(context=node.context):
             raise
         raise ExternalShutdownException() from exc
+
+
+def run_node(node_type: Callable[[], Node], name: str, args: list[str] | None = None,
+             executor_type: Callable[[], Executor] | None = None) -> int:
+    """Every node's main(), as ros2/examples writes it: init, build the node, spin until
+    Ctrl-C or SIGTERM, destroy the node and shut down. A SettingError while the node is built
+    (a parameter it cannot start with) is logged as 'cannot start: …' and makes the exit
+    code 1."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = node_type()
+        spin_until_shutdown(node, None if executor_type is None else executor_type())
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except SettingError as exc:
+        if node is not None:
+            raise
+        rclpy.logging.get_logger(name).error(f'cannot start: {exc}')
+        return 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

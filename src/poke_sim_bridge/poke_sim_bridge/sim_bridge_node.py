@@ -22,13 +22,12 @@ from concurrent.futures import Future, TimeoutError as FutureTimeout
 from dataclasses import dataclass
 from functools import partial
 
-import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -46,9 +45,10 @@ from poke_interfaces_py.outcome import InfeasibleKind, Infeasibility, PokeOutcom
 from poke_interfaces_py.parameters import declare_settings
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.reasons import SIM_BUSY
+from poke_interfaces_py.scenario import Scenario
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.settings import SettingError, setting
-from poke_interfaces_py.spinning import spin_until_shutdown
+from poke_interfaces_py.spinning import run_node
 from poke_interfaces_py.strike_interface import (
     StrikeRefusal, msg_to_strike, refused_status, strike_status,
 )
@@ -91,6 +91,14 @@ def refusal_of_infeasible(infeasibility: Infeasibility) -> tuple[StrikeRefusal, 
     return StrikeRefusal.UNREACHABLE, f'unreachable: {infeasibility.reason}'
 
 
+def _scenario(name: str) -> Scenario:
+    """The scenario of the `scenario` parameter; SettingError naming it if it cannot load."""
+    try:
+        return load_scenario(name)
+    except ScenarioError as exc:
+        raise SettingError(f"parameter 'scenario': {exc}") from None
+
+
 @dataclass(frozen=True)
 class SimBridgeParameters:
     """The node's own parameters (config/sim_bridge.yaml); `disturbance.*` are
@@ -114,8 +122,8 @@ class SimBridgeNode(Node):
         try:
             parameters = declare_settings(self, SimBridgeParameters)
             self._disturbance = declare_settings(self, DisturbanceSettings, 'disturbance.')
-            self._scenario = load_scenario(parameters.scenario)
-        except (SettingError, ScenarioError):
+            self._scenario = _scenario(parameters.scenario)
+        except SettingError:
             super().destroy_node()
             raise
         self._real_time_factor = parameters.real_time_factor
@@ -320,18 +328,4 @@ class SimBridgeNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the node until Ctrl-C or SIGTERM; exit code 1 if its configuration is invalid."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimBridgeNode()
-        spin_until_shutdown(node, MultiThreadedExecutor())
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ScenarioError, SettingError) as exc:
-        rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {exc}')
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(SimBridgeNode, NODE_NAME, args, MultiThreadedExecutor)

@@ -53,12 +53,11 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
@@ -75,7 +74,7 @@ from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.reasons import GOAL_CANCELED, GOAL_PREEMPTED
 from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.settings import SettingError, setting
-from poke_interfaces_py.spinning import spin_until_shutdown
+from poke_interfaces_py.spinning import run_node
 from poke_interfaces_py.validation import ContractError, validate_pose_stamped
 from poke_planner.execution.goal_run import GoalRun
 from poke_planner.execution.policy import ExecutionPolicy
@@ -319,18 +318,5 @@ class ExecutorNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run executor_node until Ctrl-C or SIGTERM; exit code 1 if a parameter is invalid."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ExecutorNode()
-        spin_until_shutdown(node, MultiThreadedExecutor(num_threads=NUM_THREADS))
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except SettingError as exc:
-        rclpy.logging.get_logger(NODE_NAME).fatal(f'cannot start: {exc}')
-        return 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(ExecutorNode, NODE_NAME, args,
+                    lambda: MultiThreadedExecutor(num_threads=NUM_THREADS))

@@ -42,14 +42,13 @@ import threading
 import time
 from dataclasses import dataclass
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Header
@@ -70,7 +69,7 @@ from poke_interfaces_py.reasons import PLANNER_BUSY, PLANNER_NO_POSE
 from poke_interfaces_py.scenario import GoalRegion, Scenario
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.settings import SettingError, setting, setting_specs
-from poke_interfaces_py.spinning import spin_until_shutdown
+from poke_interfaces_py.spinning import run_node
 from poke_interfaces_py.validation import (
     ContractError, validate_pose_stamped, validate_tolerance,
 )
@@ -145,7 +144,7 @@ class PlannerNode(Node):
         super().__init__(NODE_NAME, context=context, parameter_overrides=parameter_overrides)
         try:
             self.planner = self._configure()
-        except (SettingError, ScenarioError):
+        except SettingError:
             super().destroy_node()
             raise
         self.scenario: Scenario = self.planner.scenario
@@ -183,7 +182,7 @@ class PlannerNode(Node):
         try:
             scenario = load_scenario(own.scenario)
         except ScenarioError as exc:
-            raise ScenarioError(f"parameter 'scenario': {exc}") from None
+            raise SettingError(f"parameter 'scenario': {exc}") from None
         return make_planner(own.planner, scenario, SimPropagator, settings)
 
     def destroy_node(self) -> None:
@@ -278,19 +277,7 @@ class PlannerNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Run planner_node until Ctrl-C or shutdown; 1 if it cannot start with its parameters."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PlannerNode()
-        spin_until_shutdown(node, MultiThreadedExecutor(num_threads=NUM_THREADS))
-    except (SettingError, ScenarioError) as exc:
-        rclpy.logging.get_logger(NODE_NAME).error(f'cannot start: {exc}')
-        return 1
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    """Run planner_node until Ctrl-C or SIGTERM; exit code 1 if it cannot start with its
+    parameters."""
+    return run_node(PlannerNode, NODE_NAME, args,
+                    lambda: MultiThreadedExecutor(num_threads=NUM_THREADS))

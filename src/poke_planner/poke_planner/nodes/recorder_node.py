@@ -18,11 +18,8 @@ from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
-import rclpy
 from rclpy.context import Context
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException
-from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
@@ -34,7 +31,7 @@ from poke_interfaces_py import names
 from poke_interfaces_py.parameters import declare_settings
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.settings import SettingError, setting
-from poke_interfaces_py.spinning import spin_until_shutdown
+from poke_interfaces_py.spinning import run_node
 from poke_planner.recording.bag_writer import BagWriter, BagWriterError
 from poke_planner.recording.topics import TOPIC_TYPES, message_type_name
 
@@ -83,7 +80,10 @@ class RecorderNode(Node):
         try:
             output, topics = self._read_parameters()
             self.bag = BagWriter(Path(output))
-        except (SettingError, BagWriterError):
+        except BagWriterError as exc:
+            super().destroy_node()
+            raise SettingError(f"parameter 'output': {exc}") from None
+        except SettingError:
             super().destroy_node()
             raise
         self._seen: set[str] = set()
@@ -113,6 +113,11 @@ class RecorderNode(Node):
             self._seen.add(topic)
             self.get_logger().info(f'first message on {topic}')
 
+    def destroy_node(self) -> None:
+        """Destroy the subscriptions first, so that nothing writes while the bag is closed."""
+        super().destroy_node()
+        self.close()
+
     def close(self) -> None:
         """Close the bag once and log how many messages it holds per topic (after destroy_node)."""
         if self.bag.close():
@@ -138,24 +143,7 @@ def main(args: list[str] | None = None) -> int:
     """
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, _leave_shutdown_to_rclpy)
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = RecorderNode()
-        spin_until_shutdown(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (SettingError, BagWriterError) as exc:
-        get_logger(NODE_NAME).error(f'cannot start: {exc}')
-        return 1
-    finally:
-        if node is not None:
-            # Subscriptions go first, so nothing writes during close(); and the closing log
-            # line then does not try to reach /rosout through the already shut down context.
-            node.destroy_node()
-            node.close()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(RecorderNode, NODE_NAME, args)
 
 
 if __name__ == '__main__':
