@@ -15,7 +15,7 @@ SCENARIOS ?= s1,s2,s3,s4,s5,s6
 PLANNERS ?= pokerrt,pokerrt_star
 SCENARIO ?= s3
 
-.PHONY: venv build test scenes clean bench-sim bench-planner demo bench-stack
+.PHONY: venv build test scenes random-scenes clean bench-sim bench-planner demo bench-stack
 
 venv: $(DEPS_STAMP)
 
@@ -37,6 +37,12 @@ test: build
 
 scenes: build
 	$(RUN) python -m poke_sim_bridge.scene_pictures --out docs/scenarios
+
+# Generated scenarios (tables nobody tuned for) and their pictures: COUNT=50 SEED=0 unless given.
+COUNT ?= 50
+SEED ?= 0
+random-scenes: build
+	$(RUN) python -m poke_planner.tools.random_scenarios --count $(COUNT) --seed $(SEED) --pictures
 
 bench-sim: build
 	$(RUN) python -m poke_sim_bridge.benchmark

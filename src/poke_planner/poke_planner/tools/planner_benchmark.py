@@ -1,9 +1,18 @@
 """Planner benchmark: every planner x scenario, N seeded trials from the scenario's start.
 
-`make bench-planner TRIALS=20 SCENARIOS=s1,s3 PLANNERS=pokerrt,pokerrt_star` runs it on
-worker processes (both cores by default), prints progress, a Markdown table with the paper's
-numbers beside ours, and writes a CSV. A success counts only if the plan, replayed from the
-start in a fresh world, ends in the goal region (`plan_check.replay_plan`).
+    make bench-planner TRIALS=20 SCENARIOS=s1,s3,random:50 PLANNERS=pokerrt,pokerrt_star
+    python -m poke_planner.tools.planner_benchmark --trials 20 --scenarios s1,random:50:7
+
+Trials run on worker processes (both cores by default). `random:COUNT[:SEED]` stands for the
+generated scenarios of `tools.random_scenarios` (tables nobody tuned for), which get
+`--random-trials` trials each (1 unless given). A success counts only if the plan, replayed
+from the start in a fresh world, ends in the goal region (`plan_check.replay_plan`).
+
+The sweep survives: a trial that raises is recorded as ERROR with its exception and the
+others go on; every trial is appended to the CSV as it finishes, so Ctrl-C keeps what is
+done, and a rerun with the same CSV skips the trials it already holds (`--fresh` starts
+over). It prints a Markdown table with the paper's numbers beside ours, and the generated
+scenarios that no planner solved.
 """
 from __future__ import annotations
 
@@ -12,16 +21,18 @@ import csv
 import multiprocessing
 import statistics
 import sys
-from dataclasses import dataclass
+import traceback
+from dataclasses import astuple, dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
-from poke_interfaces_py.scenario_loader import load_scenario
+from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_planner.planning import Planner, make_planner
 from poke_planner.planning.plan_check import replay_plan
 from poke_planner.planning.problem import PlanningProblem
 from poke_planner.planning.settings import PlannerSettings
+from poke_planner.tools import random_scenarios
 from poke_sim_bridge.propagator import SimPropagator
 
 # SPEC §8: mean task time (s) and mean pokes of the published results, per scenario.
@@ -33,6 +44,8 @@ PAPER_POKES = {
     'pokerrt': (6.10, 8.21, 7.94, 6.77, 4.56, 8.17),
     'pokerrt_star': (3.93, 4.62, 4.49, 4.76, 3.71, 3.65),
 }
+ERROR = 'ERROR'
+"""`Trial.status` of a trial that raised instead of answering."""
 
 
 @dataclass(frozen=True)
@@ -47,17 +60,42 @@ class Trial:
     pokes: int
     nodes: int
     simulated_pokes: int
+    budget_s: float = 0.0
+
+    @property
+    def key(self) -> tuple[str, str, int, float]:
+        return (self.planner, self.scenario, self.seed, self.budget_s)
+
+    @classmethod
+    def from_row(cls, row: dict[str, str]) -> Trial:
+        kinds = {f.name: f.type for f in fields(cls)}
+        convert = {'int': int, 'float': float, 'bool': lambda text: text == 'True', 'str': str}
+        return cls(**{name: convert[kinds[name]](text) for name, text in row.items()})
 
 
 _planners: dict[tuple[str, str], Planner] = {}
 
 
 def run_trial(job: tuple[str, str, int, float]) -> Trial:
-    """Solve one seeded problem (in a worker process, reusing that worker's planners)."""
-    planner_name, scenario_name, seed, budget = job
-    key = (planner_name, scenario_name)
+    """One seeded problem (in a worker process, reusing that worker's planners); a trial that
+    raises is returned as ERROR with its exception instead."""
+    planner_name, scenario_path, seed, budget = job
+    try:
+        return _solve(planner_name, scenario_path, seed, budget)
+    except Exception as exc:  # the sweep goes on; the CSV says what went wrong
+        traceback.print_exc(file=sys.stderr)
+        return Trial(planner_name, _name(scenario_path), seed, ERROR, False, repr(exc), 0.0, 0,
+                     0, 0, budget)
+
+
+def _name(scenario_path: str) -> str:
+    return Path(scenario_path).stem if scenario_path.endswith('.yaml') else scenario_path
+
+
+def _solve(planner_name: str, scenario_path: str, seed: int, budget: float) -> Trial:
+    key = (planner_name, scenario_path)
     if key not in _planners:
-        scenario = load_scenario(scenario_name)
+        scenario = load_scenario(scenario_path)
         _planners[key] = make_planner(planner_name, scenario, SimPropagator,
                                       PlannerSettings(time_budget_s=budget))
     planner = _planners[key]
@@ -70,69 +108,144 @@ def run_trial(job: tuple[str, str, int, float]) -> Trial:
             failure = replay_plan(fresh, result.plan, problem.goal)
         verified = failure is None
         problem_text = failure or result.reason
-    return Trial(planner_name, scenario_name, seed, result.status.value, verified, problem_text,
-                 result.stats.planning_time_s, result.plan.num_pokes if result.plan else 0,
-                 result.stats.num_nodes, result.stats.simulated_pokes)
+    return Trial(planner_name, planner.scenario.name, seed, result.status.value, verified,
+                 problem_text, result.stats.planning_time_s,
+                 result.plan.num_pokes if result.plan else 0, result.stats.num_nodes,
+                 result.stats.simulated_pokes, budget)
 
 
-def summary_table(trials: list[Trial], planners: list[str], scenarios: list[str]) -> str:
+def _paper(values: dict[str, tuple[float, ...]], planner: str, scenario: str) -> str:
+    """The paper's value for planner and scenario 's<N>', or '-'."""
+    index = int(scenario[1:]) - 1 if scenario[:1] == 's' and scenario[1:].isdigit() else -1
+    row = values.get(planner, ())
+    return f'{row[index]:.2f}' if 0 <= index < len(row) else '-'
+
+
+def _row(planner: str, label: str, cell: list[Trial], paper: tuple[str, str]) -> str:
+    good = [t for t in cell if t.verified]
+    times = [t.planning_time_s for t in cell]
+    return (f'| {planner} | {label} | {len(good) / len(cell):.2f} ({len(good)}/{len(cell)}) | '
+            f'{statistics.median(times):.2f} | {np.percentile(times, 90):.2f} | '
+            + (f'{statistics.mean(t.pokes for t in good):.2f}' if good else '-') + ' | '
+            + f'{statistics.mean(t.nodes for t in cell):.0f} | '
+            f'{statistics.mean(t.simulated_pokes for t in cell):.0f} | {paper[0]} | {paper[1]} |')
+
+
+def summary_table(trials: list[Trial], planners: list[str], scenarios: list[str],
+                  generated: set[str]) -> str:
+    """Markdown: a row per planner and named scenario, one per planner for all the generated
+    scenarios together."""
     lines = ['| planner | scenario | success | median plan s | p90 plan s | mean pokes | '
              'mean nodes | mean sim pokes | paper task s | paper pokes |',
              '|---|---|---|---|---|---|---|---|---|---|']
     for planner in planners:
-        for scenario in scenarios:
+        for scenario in (s for s in scenarios if s not in generated):
             cell = [t for t in trials if t.planner == planner and t.scenario == scenario]
-            if not cell:
-                continue
-            good = [t for t in cell if t.verified]
-            times = [t.planning_time_s for t in cell]
-            index = int(scenario[1:]) - 1 if scenario[1:].isdigit() else -1
-            paper_time = PAPER_TASK_TIME.get(planner, ())[index:index + 1] if index >= 0 else ()
-            paper_pokes = PAPER_POKES.get(planner, ())[index:index + 1] if index >= 0 else ()
-            lines.append(
-                f'| {planner} | {scenario} | {len(good) / len(cell):.2f} ({len(good)}/{len(cell)}) | '
-                f'{statistics.median(times):.2f} | {np.percentile(times, 90):.2f} | '
-                + (f'{statistics.mean(t.pokes for t in good):.2f}' if good else '-') + ' | '
-                + f'{statistics.mean(t.nodes for t in cell):.0f} | '
-                f'{statistics.mean(t.simulated_pokes for t in cell):.0f} | '
-                + (f'{paper_time[0]:.2f}' if paper_time else '-') + ' | '
-                + (f'{paper_pokes[0]:.2f}' if paper_pokes else '-') + ' |')
+            if cell:
+                lines.append(_row(planner, scenario, cell, (
+                    _paper(PAPER_TASK_TIME, planner, scenario),
+                    _paper(PAPER_POKES, planner, scenario))))
+        cell = [t for t in trials if t.planner == planner and t.scenario in generated]
+        if cell:
+            label = f'generated ({len({t.scenario for t in cell})})'
+            lines.append(_row(planner, label, cell, ('-', '-')))
     return '\n'.join(lines)
+
+
+def unsolved(trials: list[Trial], generated: set[str]) -> list[str]:
+    """The generated scenarios that no trial of any planner solved, with what each said."""
+    lines = []
+    for scenario in sorted(generated):
+        cell = [t for t in trials if t.scenario == scenario]
+        if cell and not any(t.verified for t in cell):
+            said = '; '.join(f'{t.planner} {t.status} in {t.planning_time_s:.1f} s'
+                             for t in cell)
+            lines.append(f'- {scenario}: {said}')
+    return lines
+
+
+def read_done(path: Path) -> list[Trial]:
+    """The trials a previous run of the sweep wrote to `path` (none if it does not exist)."""
+    if not path.exists():
+        return []
+    with path.open(newline='') as handle:
+        return [Trial.from_row(row) for row in csv.DictReader(handle)]
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--trials', type=int, default=20)
-    parser.add_argument('--scenarios', default='s1,s2,s3,s4,s5,s6')
+    parser.add_argument('--random-trials', type=int, default=1,
+                        help='trials per generated scenario (default: 1)')
+    parser.add_argument('--scenarios', default='s1,s2,s3,s4,s5,s6',
+                        help='names, paths and random:COUNT[:SEED], comma-separated')
     parser.add_argument('--planners', default='pokerrt,pokerrt_star')
     parser.add_argument('--workers', type=int, default=2)
     parser.add_argument('--budget', type=float, default=240.0, help='time budget per plan (s)')
-    parser.add_argument('--csv', default='bench_results/planner.csv')
+    parser.add_argument('--csv', type=Path, default=Path('bench_results/planner.csv'))
+    parser.add_argument('--fresh', action='store_true',
+                        help='start over instead of resuming from the CSV')
     args = parser.parse_args(argv)
-    planners, scenarios = args.planners.split(','), args.scenarios.split(',')
-    jobs = [(p, s, seed, args.budget) for p in planners for s in scenarios
-            for seed in range(args.trials)]
-    trials: list[Trial] = []
-    with multiprocessing.get_context('spawn').Pool(args.workers) as pool:
-        for trial in pool.imap_unordered(run_trial, jobs):
-            trials.append(trial)
-            outcome = f'{trial.pokes} pokes' if trial.verified else f'{trial.status}: {trial.reason}'
-            print(f'[{len(trials)}/{len(jobs)}] {trial.planner} {trial.scenario} seed {trial.seed}: '
-                  f'{outcome} in {trial.planning_time_s:.2f} s', file=sys.stderr, flush=True)
+    planners = args.planners.split(',')
+    names = args.scenarios.split(',')
+    try:
+        paths = random_scenarios.expand(names, args.csv.parent / 'scenarios')
+        loaded = {path: load_scenario(path).name for path in paths}
+    except ScenarioError as exc:
+        parser.error(str(exc))
+    generated = {loaded[p] for p in paths if p.endswith('.yaml') and p not in names}
+    jobs = [(planner, path, seed, args.budget) for planner in planners for path in paths
+            for seed in range(args.random_trials if loaded[path] in generated else args.trials)]
+    if args.fresh and args.csv.exists():
+        args.csv.unlink()
+    done = read_done(args.csv)
+    have = {t.key for t in done}
+    todo = [job for job in jobs if (job[0], loaded[job[1]], job[2], job[3]) not in have]
+    wanted = {(job[0], loaded[job[1]], job[2], job[3]) for job in jobs}
+    trials = [t for t in done if t.key in wanted]
+    print(f'{len(jobs)} trials, {len(trials)} already in {args.csv}, {len(todo)} to run',
+          file=sys.stderr, flush=True)
+    interrupted = _run(todo, args.workers, args.csv, trials)
     trials.sort(key=lambda t: (t.planner, t.scenario, t.seed))
-    path = Path(args.csv)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open('w', newline='') as handle:
-        writer = csv.writer(handle)
-        writer.writerow(Trial.__dataclass_fields__)
-        for t in trials:
-            writer.writerow([getattr(t, name) for name in Trial.__dataclass_fields__])
-    print(f'\n## Planner benchmark: {args.trials} trials per cell, budget {args.budget:.0f} s, '
-          f'{args.workers} workers\n')
-    print(summary_table(trials, planners, scenarios))
+    print(f'\n## Planner benchmark: {args.trials} trials per named scenario, '
+          f'{args.random_trials} per generated one, budget {args.budget:.0f} s, '
+          f'{args.workers} workers' + (' (interrupted: the trials done so far)'
+                                       if interrupted else '') + '\n')
+    print(summary_table(trials, planners, [loaded[p] for p in paths], generated))
+    missed = unsolved(trials, generated)
+    if missed:
+        print(f'\nGenerated scenarios no planner solved within {args.budget:.0f} s:')
+        print('\n'.join(missed))
     print(f'\nPaper columns: mean task time (planning + execution) and mean pokes, SPEC §8. '
-          f'CSV: {path}')
-    return 0
+          f'CSV: {args.csv}')
+    return 1 if interrupted else 0
+
+
+def _run(jobs: list[tuple[str, str, int, float]], workers: int, path: Path,
+         trials: list[Trial]) -> bool:
+    """Run `jobs`, appending each trial to `trials` and to the CSV at `path` as it finishes;
+    True if Ctrl-C stopped the sweep."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    new = not path.exists()
+    with path.open('a', newline='') as handle, \
+            multiprocessing.get_context('spawn').Pool(workers) as pool:
+        writer = csv.writer(handle)
+        if new:
+            writer.writerow([f.name for f in fields(Trial)])
+        try:
+            for count, trial in enumerate(pool.imap_unordered(run_trial, jobs), start=1):
+                trials.append(trial)
+                writer.writerow(astuple(trial))
+                handle.flush()
+                outcome = (f'{trial.pokes} pokes' if trial.verified
+                           else f'{trial.status}: {trial.reason}')
+                print(f'[{count}/{len(jobs)}] {trial.planner} {trial.scenario} seed '
+                      f'{trial.seed}: {outcome} in {trial.planning_time_s:.2f} s',
+                      file=sys.stderr, flush=True)
+        except KeyboardInterrupt:
+            pool.terminate()
+            return True
+    return False
 
 
 if __name__ == '__main__':

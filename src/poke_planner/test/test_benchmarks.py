@@ -1,0 +1,54 @@
+"""The planner benchmark's sweep: it survives a trial that raises and resumes from its CSV;
+the random-scenario generator is seeded and writes scenarios the loader accepts."""
+import csv
+
+import pytest
+
+from poke_interfaces_py.scenario_loader import load_scenario
+from poke_planner.tools import planner_benchmark, random_scenarios
+
+pytestmark = pytest.mark.unit
+
+
+def test_generated_scenarios_are_seeded_valid_and_of_every_kind(tmp_path):
+    first = random_scenarios.write_scenarios(30, 5, tmp_path / 'a')
+    again = random_scenarios.write_scenarios(30, 5, tmp_path / 'b')
+    assert [p.read_text() for p in first] == [p.read_text() for p in again]
+    other = random_scenarios.write_scenarios(3, 6, tmp_path / 'c')
+    assert other[0].read_text() != first[0].read_text()
+    scenarios = [load_scenario(str(p)) for p in first]
+    assert [s.name for s in scenarios[:2]] == ['random5-000', 'random5-001']
+    assert any(s.divider is not None for s in scenarios)
+    assert any(s.obstacles for s in scenarios)
+    assert any(s.robots[1].base[0] > 1.6 for s in scenarios)  # a goal beyond robot 1's reach
+    assert len({s.object.size for s in scenarios}) == len(scenarios)
+
+
+def test_random_spec_expands_to_files_and_bad_specs_are_refused(tmp_path):
+    names = random_scenarios.expand(['s1', 'random:2:3'], tmp_path)
+    assert names[0] == 's1' and [load_scenario(n).name for n in names[1:]] == [
+        'random3-000', 'random3-001']
+    for bad in ('random:x', 'random:0', 'random:2:-1', 'random:1:2:3'):
+        with pytest.raises(ValueError, match='random:COUNT'):
+            random_scenarios.expand([bad], tmp_path)
+
+
+def test_a_trial_that_raises_is_recorded_as_an_error():
+    trial = planner_benchmark.run_trial(('pokerrt', 'no/such/scenario.yaml', 0, 5.0))
+    assert trial.status == planner_benchmark.ERROR and not trial.verified
+    assert 'no/such/scenario.yaml' in trial.reason
+
+
+def test_a_rerun_resumes_from_the_csv(tmp_path, capsys):
+    path = tmp_path / 'planner.csv'
+    common = ['--planners', 'pokerrt', '--scenarios', 's1', '--workers', '1', '--budget', '30',
+              '--csv', str(path)]
+    assert planner_benchmark.main(['--trials', '1', *common]) == 0
+    assert planner_benchmark.main(['--trials', '2', *common]) == 0
+    assert '2 trials, 1 already in' in capsys.readouterr().err
+    with path.open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert [(r['scenario'], r['seed'], r['status']) for r in rows] == [
+        ('s1', '0', 'SUCCESS'), ('s1', '1', 'SUCCESS')]
+    assert planner_benchmark.main(['--trials', '2', *common]) == 0
+    assert '2 trials, 2 already in' in capsys.readouterr().err
