@@ -34,7 +34,7 @@ def test_random_spec_expands_to_files_and_bad_specs_are_refused(tmp_path):
 
 
 def test_a_trial_that_raises_is_recorded_as_an_error():
-    trial = planner_benchmark.run_trial(('pokerrt', 'no/such/scenario.yaml', 0, 5.0))
+    trial = planner_benchmark.run_trial(('pokerrt', 'no/such/scenario.yaml', 0, 5.0, ''))
     assert trial.status == planner_benchmark.ERROR and not trial.verified
     assert 'no/such/scenario.yaml' in trial.reason
 
@@ -52,3 +52,12 @@ def test_a_rerun_resumes_from_the_csv(tmp_path, capsys):
         ('s1', '0', 'SUCCESS'), ('s1', '1', 'SUCCESS')]
     assert planner_benchmark.main(['--trials', '2', *common]) == 0
     assert '2 trials, 2 already in' in capsys.readouterr().err
+
+
+def test_setting_overrides_follow_the_parameter_rule():
+    settings = planner_benchmark.planner_settings(30, 'dataset_size=150;goal_bias=1')
+    assert (settings.time_budget_s, settings.dataset_size, settings.goal_bias) == (30.0, 150, 1.0)
+    with pytest.raises(ValueError, match='unknown planner settings: speed'):
+        planner_benchmark.planner_settings(30, 'speed=2')
+    with pytest.raises(ValueError, match="parameter 'dataset_size' must be an integer"):
+        planner_benchmark.planner_settings(30, 'dataset_size=1.5')

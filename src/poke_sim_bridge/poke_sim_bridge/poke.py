@@ -39,9 +39,12 @@ class PokeSettings:
     max_tilt: float = math.radians(20.0)
     # The strike is a few centimetres long: the Jacobian barely changes between steps.
     jacobian_update_steps: int = 4
-    # Execution only (`PokeSimulator.execute`): joint-space moves before and after the strike.
+    # Execution only (`PokeSimulator.execute`): joint-space moves before and after the strike,
+    # each a straight line in joint space whose slowest joint runs at this fraction of its
+    # velocity limit, then held for `settle_time` so the position controller catches up.
     approach_height: float = 0.12
-    approach_speed_fraction: float = 0.5
+    approach_speed_fraction: float = 1.0
+    settle_time: float = 0.1
 
 
 @dataclass(frozen=True)
@@ -284,7 +287,7 @@ class PokeSimulator:
         speeds = self.settings.approach_speed_fraction * arm.velocity_limits
         duration = max(float(np.max(np.abs(target - start) / speeds)), world.time_step)
         elapsed = 0.0
-        while elapsed < duration + 0.1:
+        while elapsed < duration + self.settings.settle_time:
             fraction = min(1.0, elapsed / duration)
             arm.command_positions(start + fraction * (target - start))
             world.step()

@@ -23,8 +23,8 @@ Planning runs inside the service callback, on its worker thread, so the object-p
 subscription keeps updating and other requests are answered meanwhile. The planner owns one
 PyBullet world and plans one request at a time: a request that arrives while another is
 being planned is refused at once with INVALID_REQUEST 'planner is busy with another request'
-(and a status with busy=true), not queued behind a search that may take the whole time budget; the caller
-decides whether to retry.
+(and a status with busy=true), not queued behind a search that may take the whole time
+budget; the caller decides whether to retry.
 
 Repeatability: every request is solved with exactly the `seed` parameter, so the same
 request to the same node gives the same plan; start the node with another seed for another.
@@ -33,8 +33,11 @@ Parameters (config/planner.yaml documents each): `scenario`, `planner` (a name o
 planning registry) and every `PlannerSettings` field under its own name, declared with
 their ranges by `poke_interfaces_py.parameters` (a number parameter also takes an integer).
 They are read once at start-up and are read-only; a bad value is logged as an error naming
-it and `main` returns 1. Shutdown stops a search in progress at its next termination check,
-so Ctrl-C never waits for the time budget.
+it and `main` returns 1. Start-up then builds the planner's models (PokeRRT*: the data set
+and the strike speed map, cached on disk) before the plan service appears, and logs how long
+that took: a warm cache takes a fraction of a second, a cold one a few seconds.
+Shutdown stops a search in progress at its next termination check, so Ctrl-C never waits
+for the time budget.
 """
 from __future__ import annotations
 
@@ -75,6 +78,7 @@ from poke_interfaces_py.validation import (
 )
 from poke_planner.nodes.graph_markers import graph_markers
 from poke_planner.planning import DEFAULT_PLANNER, Planner, make_planner, planner_names
+from poke_planner.planning.models.poke_dataset import cache_dir
 from poke_planner.planning.problem import (
     PlanningProblem, PlanningResult, PlanningStats, Termination,
 )
@@ -165,6 +169,11 @@ class PlannerNode(Node):
             MarkerArray, PLANNER_GRAPH_TOPIC, qos_for(PLANNER_GRAPH_TOPIC))
         self.create_subscription(PoseStamped, OBJECT_POSE_TOPIC, self._on_object_pose,
                                  qos_for(OBJECT_POSE_TOPIC), callback_group=group)
+        preparing = time.monotonic()
+        self.planner.prepare()  # before the service appears: no request waits for the models
+        self.get_logger().info(f'{self.planner.name} models ready in '
+                               f'{time.monotonic() - preparing:.2f} s (slow only on a cold '
+                               f'cache, {cache_dir()})')
         self.create_service(GetPlan, PLAN_POKE_SERVICE, self._on_plan_poke,
                             callback_group=group)
         self.get_logger().info(

@@ -45,6 +45,10 @@ class Planner(abc.ABC):
         size = self.scenario.object.size
         return self.settings.arm_reach + math.hypot(size[0], size[1]) / 2.0
 
+    def prepare(self) -> None:
+        """Build now what requests would otherwise build on first use (models), so that the
+        first request is as quick as the others. Nothing, unless a planner has models."""
+
     def close(self) -> None:
         """Release the planner's propagator."""
         self.propagator.close()

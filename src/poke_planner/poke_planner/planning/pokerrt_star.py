@@ -106,6 +106,10 @@ class PokeRRTStar(PokeRRT):
                                                         self.propagators)
         return self._speed_map
 
+    def prepare(self) -> None:
+        """Load (or, on a cold cache, simulate) the data set and the strike speed map."""
+        self._dataset, self._speed_map = self.dataset, self.speed_map
+
     def goal_maps(self, goal: GoalRegion) -> tuple[GoalDistanceField, PokesToGoMap]:
         """The distance field and pokes-to-go map of `goal`, kept while requests ask for the
         same goal (building them takes one to two seconds)."""

@@ -26,8 +26,10 @@ from dataclasses import astuple, dataclass, fields
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
+from poke_interfaces_py.settings import SettingError, setting_specs
 from poke_planner.planning import Planner, make_planner
 from poke_planner.planning.plan_check import replay_plan
 from poke_planner.planning.problem import PlanningProblem
@@ -61,10 +63,11 @@ class Trial:
     nodes: int
     simulated_pokes: int
     budget_s: float = 0.0
+    settings: str = ''  # the --setting overrides, 'name=value;...'
 
     @property
-    def key(self) -> tuple[str, str, int, float]:
-        return (self.planner, self.scenario, self.seed, self.budget_s)
+    def key(self) -> tuple[str, str, int, float, str]:
+        return (self.planner, self.scenario, self.seed, self.budget_s, self.settings)
 
     @classmethod
     def from_row(cls, row: dict[str, str]) -> Trial:
@@ -76,28 +79,46 @@ class Trial:
 _planners: dict[tuple[str, str], Planner] = {}
 
 
-def run_trial(job: tuple[str, str, int, float]) -> Trial:
+Job = tuple[str, str, int, float, str]
+"""(planner, scenario name or path, seed, budget in s, settings 'name=value;...')."""
+
+
+def run_trial(job: Job) -> Trial:
     """One seeded problem (in a worker process, reusing that worker's planners); a trial that
     raises is returned as ERROR with its exception instead."""
-    planner_name, scenario_path, seed, budget = job
+    planner_name, scenario_path, seed, budget, settings = job
     try:
-        return _solve(planner_name, scenario_path, seed, budget)
+        return _solve(planner_name, scenario_path, seed, budget, settings)
     except Exception as exc:  # the sweep goes on; the CSV says what went wrong
         traceback.print_exc(file=sys.stderr)
         return Trial(planner_name, _name(scenario_path), seed, ERROR, False, repr(exc), 0.0, 0,
-                     0, 0, budget)
+                     0, 0, budget, settings)
 
 
 def _name(scenario_path: str) -> str:
     return Path(scenario_path).stem if scenario_path.endswith('.yaml') else scenario_path
 
 
-def _solve(planner_name: str, scenario_path: str, seed: int, budget: float) -> Trial:
-    key = (planner_name, scenario_path)
+def planner_settings(budget: float, settings: str) -> PlannerSettings:
+    """PlannerSettings with the time budget and the 'name=value;...' overrides (YAML values)."""
+    values: dict[str, object] = {'time_budget_s': budget}
+    for item in filter(None, settings.split(';')):
+        name, _, text = item.partition('=')
+        values[name] = yaml.safe_load(text)
+    specs = {spec.name: spec for spec in setting_specs(PlannerSettings)}
+    unknown = sorted(set(values) - set(specs))
+    if unknown:
+        raise SettingError(f"unknown planner settings: {', '.join(unknown)}")
+    return PlannerSettings(**{name: specs[name].check(v) for name, v in values.items()})
+
+
+def _solve(planner_name: str, scenario_path: str, seed: int, budget: float,
+           settings: str) -> Trial:
+    key = (planner_name, scenario_path, budget, settings)
     if key not in _planners:
         scenario = load_scenario(scenario_path)
         _planners[key] = make_planner(planner_name, scenario, SimPropagator,
-                                      PlannerSettings(time_budget_s=budget))
+                                      planner_settings(budget, settings))
     planner = _planners[key]
     problem = PlanningProblem.from_scenario(planner.scenario)
     result = planner.solve(problem, seed=seed)
@@ -111,7 +132,7 @@ def _solve(planner_name: str, scenario_path: str, seed: int, budget: float) -> T
     return Trial(planner_name, planner.scenario.name, seed, result.status.value, verified,
                  problem_text, result.stats.planning_time_s,
                  result.plan.num_pokes if result.plan else 0, result.stats.num_nodes,
-                 result.stats.simulated_pokes, budget)
+                 result.stats.simulated_pokes, budget, settings)
 
 
 def _paper(values: dict[str, tuple[float, ...]], planner: str, scenario: str) -> str:
@@ -185,7 +206,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--csv', type=Path, default=Path('bench_results/planner.csv'))
     parser.add_argument('--fresh', action='store_true',
                         help='start over instead of resuming from the CSV')
+    parser.add_argument('--setting', action='append', default=[], metavar='NAME=VALUE',
+                        help='a PlannerSettings value for every planner (repeatable)')
     args = parser.parse_args(argv)
+    settings = ';'.join(args.setting)
+    try:
+        planner_settings(args.budget, settings)
+    except (SettingError, ValueError) as exc:
+        parser.error(str(exc))
     planners = args.planners.split(',')
     names = args.scenarios.split(',')
     try:
@@ -194,14 +222,14 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         parser.error(str(exc))
     generated = {loaded[p] for p in paths if p.endswith('.yaml') and p not in names}
-    jobs = [(planner, path, seed, args.budget) for planner in planners for path in paths
+    jobs = [(planner, path, seed, args.budget, settings) for planner in planners for path in paths
             for seed in range(args.random_trials if loaded[path] in generated else args.trials)]
     if args.fresh and args.csv.exists():
         args.csv.unlink()
     done = read_done(args.csv)
     have = {t.key for t in done}
-    todo = [job for job in jobs if (job[0], loaded[job[1]], job[2], job[3]) not in have]
-    wanted = {(job[0], loaded[job[1]], job[2], job[3]) for job in jobs}
+    todo = [job for job in jobs if (job[0], loaded[job[1]], *job[2:]) not in have]
+    wanted = {(job[0], loaded[job[1]], *job[2:]) for job in jobs}
     trials = [t for t in done if t.key in wanted]
     print(f'{len(jobs)} trials, {len(trials)} already in {args.csv}, {len(todo)} to run',
           file=sys.stderr, flush=True)
@@ -209,8 +237,8 @@ def main(argv: list[str] | None = None) -> int:
     trials.sort(key=lambda t: (t.planner, t.scenario, t.seed))
     print(f'\n## Planner benchmark: {args.trials} trials per named scenario, '
           f'{args.random_trials} per generated one, budget {args.budget:.0f} s, '
-          f'{args.workers} workers' + (' (interrupted: the trials done so far)'
-                                       if interrupted else '') + '\n')
+          f'{args.workers} workers' + (f', settings {settings}' if settings else '')
+          + (' (interrupted: the trials done so far)' if interrupted else '') + '\n')
     print(summary_table(trials, planners, [loaded[p] for p in paths], generated))
     missed = unsolved(trials, generated)
     if missed:
@@ -221,7 +249,7 @@ def main(argv: list[str] | None = None) -> int:
     return 1 if interrupted else 0
 
 
-def _run(jobs: list[tuple[str, str, int, float]], workers: int, path: Path,
+def _run(jobs: list[Job], workers: int, path: Path,
          trials: list[Trial]) -> bool:
     """Run `jobs`, appending each trial to `trials` and to the CSV at `path` as it finishes;
     True if Ctrl-C stopped the sweep."""

@@ -13,8 +13,9 @@ ranges a lab's table could have (docs/scenario_schema.md has the schema):
   as in S6), where only a poke gets the object;
 - up to four box obstacles (5-12 cm, 8-12 cm tall, any yaw) between the robots, clear of the
   start and of the goal region;
-- in one scenario in five, a divider along x between start and goal with a tunnel robot 1
-  can poke through (as in S5), and at most one obstacle besides.
+- in one scenario in five, a divider along x between start and goal (15 cm high, as S5's)
+  with a tunnel robot 1 can poke through: 2-4 cm higher than the object and 4-8 cm wider
+  than its diagonal, and at most one obstacle besides.
 The kind (beyond reach, divider) is drawn once per scenario; draws that break a rule
 (overlaps, a blocked start or goal) are drawn again from the same stream, so the set is
 reproducible and the kinds keep their shares. Every file is checked by `load_scenario`.
@@ -38,6 +39,8 @@ PREFIX = 'random:'
 DEFAULT_DIR = Path('bench_results/scenarios')
 TABLE_Y = (-0.5, 0.5)
 MAX_DRAWS = 1000
+WALL_HEIGHT = 0.15
+"""A divider's height, S5's: a taller wall meets the Panda's elbow when it strikes beside it."""
 
 
 def _object(rng: np.random.Generator) -> dict:
@@ -88,10 +91,12 @@ def _draw(rng: np.random.Generator, index: int, seed: int, beyond_reach: bool,
     }
     if with_divider:
         tunnel_height = round(obj['size'][2] + float(rng.uniform(0.02, 0.04)), 3)
+        diagonal = math.hypot(*obj['size'][:2])
         scenario['divider'] = {
-            'along': 'x', 'at': 0.0, 'thickness': 0.04, 'height': tunnel_height + 0.07,
+            'along': 'x', 'at': 0.0, 'thickness': 0.04,
+            'height': round(max(WALL_HEIGHT, tunnel_height + 0.03), 3),
             'tunnel': {'center': round(float(rng.uniform(0.42, 0.60)), 3),
-                       'width': round(float(rng.uniform(0.20, 0.26)), 3),
+                       'width': round(diagonal + float(rng.uniform(0.04, 0.08)), 3),
                        'height': tunnel_height}}
     count = int(rng.integers(0, 2 if with_divider else 5))
     scenario['obstacles'] = [
@@ -106,13 +111,19 @@ def _draw(rng: np.random.Generator, index: int, seed: int, beyond_reach: bool,
 
 
 def _acceptable(scenario: dict) -> bool:
-    """Start and goal far enough apart; obstacles clear of each other, the start, the goal
-    region and the divider; start and goal clear of the divider's wall."""
+    """Start and goal far enough apart, both with room for the object on the table in any
+    orientation; obstacles clear of each other, the start, the goal region and the divider;
+    start and goal clear of the divider's wall."""
     obj, goal = scenario['object'], scenario['goal']
     start, size = obj['start'], obj['size']
     if math.dist(start[:2], goal['position']) < 0.2:
         return False
     half_diagonal = math.hypot(size[0], size[1]) / 2.0
+    (x_min, x_max), (y_min, y_max) = scenario['table']['x'], scenario['table']['y']
+    room = half_diagonal + 0.02
+    for x, y in (start[:2], goal['position']):
+        if not (x_min + room <= x <= x_max - room and y_min + room <= y <= y_max - room):
+            return False
     start_area = _footprint(start, size, start[2], grow=0.03)
     goal_area = _footprint(goal['position'], (2 * (goal['tolerance'] + half_diagonal),) * 2,
                            0.0)

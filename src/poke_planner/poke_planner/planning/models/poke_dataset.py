@@ -37,6 +37,10 @@ from poke_planner.planning.settings import PlannerSettings
 
 FORMAT_VERSION = 2
 STRIKE_RADIUS = 0.55  # m from robot 1's base: strikes across the reach there reach 1.2 m/s
+STRIKE_HEIGHT_STEP = 0.005
+"""Strike heights share a speed map within this band (m). Measured on the map's 1296 cells:
+5 mm apart, the limits differ by a median 0.002 m/s and a 90th percentile 0.02-0.03 m/s;
+15 mm apart, by 0.008 and 0.11 m/s. Maps are rankings: the simulator checks every poke."""
 
 
 @dataclass(frozen=True)
@@ -99,11 +103,16 @@ def load_or_generate(scenario: Scenario, settings: PlannerSettings,
 
 def load_or_compute_speed_map(scenario: Scenario, settings: PlannerSettings,
                               propagators: PropagatorFactory) -> StrikeSpeedMap:
-    """The cached strike speed map of robot 1 at this scenario's strike height."""
+    """The cached strike speed map of robot 1 at this scenario's strike height, rounded to
+    STRIKE_HEIGHT_STEP: the map is a property of the arm, shared by every object whose half
+    height falls in the same band, so a new object rarely pays for one."""
     base = scenario.poking_robot.base
-    payload = {'robot': base, 'height': scenario.object.half_height, 'd_extend': settings.d_extend}
+    height = round(round(scenario.object.half_height / STRIKE_HEIGHT_STEP) * STRIKE_HEIGHT_STEP, 6)
+    payload = {'robot': base, 'height': height, 'd_extend': settings.d_extend}
+    size = (*scenario.object.size[:2], 2.0 * height)
+    banded = dataclasses.replace(scenario, object=dataclasses.replace(scenario.object, size=size))
     speeds = _cached('strike-speeds', payload,
-                     lambda: StrikeSpeedMap.compute(scenario, settings.d_extend, propagators).speeds)
+                     lambda: StrikeSpeedMap.compute(banded, settings.d_extend, propagators).speeds)
     return StrikeSpeedMap(base, speeds)
 
 
