@@ -43,7 +43,7 @@ class PokeSettings:
     # each a straight line in joint space whose slowest joint runs at this fraction of its
     # velocity limit, then held for `settle_time` so the position controller catches up.
     approach_height: float = 0.12
-    approach_speed_fraction: float = 1.0
+    approach_speed_fraction: float = 0.5
     settle_time: float = 0.1
 
 

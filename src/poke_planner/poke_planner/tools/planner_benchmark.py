@@ -135,7 +135,7 @@ def _solve(planner_name: str, scenario_path: str, seed: int, budget: float,
                  result.stats.simulated_pokes, budget, settings)
 
 
-def _paper(values: dict[str, tuple[float, ...]], planner: str, scenario: str) -> str:
+def paper_value(values: dict[str, tuple[float, ...]], planner: str, scenario: str) -> str:
     """The paper's value for planner and scenario 's<N>', or '-'."""
     index = int(scenario[1:]) - 1 if scenario[:1] == 's' and scenario[1:].isdigit() else -1
     row = values.get(planner, ())
@@ -164,8 +164,8 @@ def summary_table(trials: list[Trial], planners: list[str], scenarios: list[str]
             cell = [t for t in trials if t.planner == planner and t.scenario == scenario]
             if cell:
                 lines.append(_row(planner, scenario, cell, (
-                    _paper(PAPER_TASK_TIME, planner, scenario),
-                    _paper(PAPER_POKES, planner, scenario))))
+                    paper_value(PAPER_TASK_TIME, planner, scenario),
+                    paper_value(PAPER_POKES, planner, scenario))))
         cell = [t for t in trials if t.planner == planner and t.scenario in generated]
         if cell:
             label = f'generated ({len({t.scenario for t in cell})})'

@@ -24,7 +24,7 @@ from pathlib import Path
 from poke_interfaces_py.scenario import Scenario
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.validation import ContractError
-from poke_planner.tools.planner_benchmark import PAPER_POKES, PAPER_TASK_TIME
+from poke_planner.tools.planner_benchmark import PAPER_POKES, PAPER_TASK_TIME, paper_value
 from poke_planner.tools.stack_client import StackError
 from poke_planner.tools.stack_session import (
     GoalOutcome, interrupt_on_sigterm, run_goal, running_stack,
@@ -67,12 +67,6 @@ def run_scenario(scenario: Scenario, trials: int, seed: int, timeout: float,
     return done
 
 
-def _paper(values: Sequence[float], scenario: str) -> str:
-    """The paper's value for scenario 's<N>', or '-' for any other scenario."""
-    index = int(scenario[1:]) - 1 if scenario[1:].isdigit() else -1
-    return f'{values[index]:.2f}' if 0 <= index < len(values) else '-'
-
-
 def summary_table(trials: list[Trial], scenarios: list[str]) -> str:
     """Markdown: per scenario success rate, then median task time, mean pokes and replans
     of the successful trials, beside the paper's PokeRRT mean task time and pokes."""
@@ -91,8 +85,8 @@ def summary_table(trials: list[Trial], scenarios: list[str]) -> str:
         else:
             stats = '- | - | -'
         lines.append(f'| {scenario} | {len(good) / len(cell):.2f} ({len(good)}/{len(cell)}) | '
-                     f'{stats} | {_paper(PAPER_TASK_TIME["pokerrt"], scenario)} | '
-                     f'{_paper(PAPER_POKES["pokerrt"], scenario)} |')
+                     f'{stats} | {paper_value(PAPER_TASK_TIME, "pokerrt", scenario)} | '
+                     f'{paper_value(PAPER_POKES, "pokerrt", scenario)} |')
     return '\n'.join(lines)
 
 
