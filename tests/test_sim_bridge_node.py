@@ -28,7 +28,6 @@ START = SCENARIO.object.start
 SIZE = SCENARIO.object.size
 HALF_HEIGHT = SCENARIO.object.half_height
 MINUS_X_FACE = 2  # striking it pushes the object along +x, radially away from robot 1
-TIMEOUT = 30.0
 PHASES = [StrikeState.ACCEPTED, StrikeState.MOVING, StrikeState.STRIKING,
           StrikeState.RETRACTING, StrikeState.DONE]
 
