@@ -61,7 +61,8 @@ DELIVERY_POSES = 10
 """Object poses (50 Hz) that must arrive after a message before another subscriber of the
 same stack, such as the recorder, is taken to have that message too."""
 MEMORY = 2000
-"""Streamed messages (poses, joint states) kept; older ones are dropped in halves."""
+"""Streamed messages kept per topic (poses, joint states, plans, graphs); older ones are
+dropped in halves, so a long benchmark's client does not grow without bound."""
 LOG_TAIL_LINES = 40
 
 
@@ -82,6 +83,11 @@ def is_about(status: Status, goal: tuple[float, float]) -> bool:
 def _decoding_into(statuses: list[Status]) -> Callable[[DiagnosticStatus], None]:
     """A subscription callback that appends each message's Status to `statuses`."""
     return lambda msg: statuses.append(diagnostic_to_status(msg))
+
+
+def _keeping(items: list) -> Callable[[object], None]:
+    """A subscription callback that appends each message to `items`, at most MEMORY of them."""
+    return lambda msg: _bounded_append(items, msg)
 
 
 def _bounded_append(items: list, item: object) -> None:
@@ -129,13 +135,13 @@ class StackClient:
             STRIKE_STATUS_TOPIC: self._subscribe(DiagnosticStatus, STRIKE_STATUS_TOPIC,
                                                  _decoding_into(self.strike_statuses)),
             OBJECT_POSE_TOPIC: self._subscribe(PoseStamped, OBJECT_POSE_TOPIC, self._on_pose),
-            JOINT_STATES_TOPIC: self._subscribe(
-                JointState, JOINT_STATES_TOPIC, lambda m: _bounded_append(self.joint_states, m)),
-            PLANNER_PATH_TOPIC: self._subscribe(PathMsg, PLANNER_PATH_TOPIC, self.paths.append),
+            JOINT_STATES_TOPIC: self._subscribe(JointState, JOINT_STATES_TOPIC,
+                                                _keeping(self.joint_states)),
+            PLANNER_PATH_TOPIC: self._subscribe(PathMsg, PLANNER_PATH_TOPIC, _keeping(self.paths)),
             PLANNER_POKE_SEQUENCE_TOPIC: self._subscribe(
-                MultiDOFJointTrajectory, PLANNER_POKE_SEQUENCE_TOPIC, self.sequences.append),
+                MultiDOFJointTrajectory, PLANNER_POKE_SEQUENCE_TOPIC, _keeping(self.sequences)),
             PLANNER_GRAPH_TOPIC: self._subscribe(MarkerArray, PLANNER_GRAPH_TOPIC,
-                                                 self.graphs.append),
+                                                 _keeping(self.graphs)),
         }
         self.plan_client = node.create_client(GetPlan, PLAN_POKE_SERVICE)
         self.reset_client = node.create_client(Trigger, SIM_RESET_SERVICE)
