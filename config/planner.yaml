@@ -40,6 +40,12 @@ planner_node:
     # 8: by then the node is most likely boxed in (against an obstacle, at the table edge or
     # beyond robot 1's reach), and further tries only spend simulations.
     max_extension_failures: 8
+    # Processes that simulate each iteration's candidate pokes (each holds its own PyBullet
+    # world; results come back in order, so plans are the same as with 1). 2 uses both cores
+    # while one plan runs: a median 1.3-1.6x faster planning in S1-S5 (README, Benchmarks).
+    # 1, the default, simulates in the planner's own process: no worker start-up, and the
+    # right choice where something else needs the second core (the multi-process benchmark).
+    rollout_workers: 1
 
     # --- candidate pokes (SPEC §6 steps 2-4) ----------------------------------------------
     # Contour points sampled per extension before filtering. 24: after the cone and corner
@@ -116,6 +122,12 @@ planner_node:
     # reaches, so S5 pays the whole refinement: 2.0 s keeps its median planning time under
     # 10 s (8.9 s in 20 trials) while lowering its pokes (4.90; 4.95 with 1 s).
     refine_time_s: 2.0
+    # The refinement also stops after this fraction of the time the search took to find its
+    # first plan. 0.5: over S1-S6 (4 seeds) and 30 generated scenes the informed search's
+    # first plan was its best in all but one case (S5, 6 -> 5 pokes, 0.6 s into a 2 s
+    # refinement after a 3.8 s search), so a plan found in 0.3 s is returned 0.15 s later,
+    # not 2 s later.
+    refine_time_fraction: 0.5
     # PokeRRT*'s goal bias while refining. 0.9: the refinement is a search for shorter ways
     # to the goal, which the best-first goal expansion finds; in S6 (20 trials, 3 s of
     # refinement) 5.05 pokes against 5.20 at star_goal_bias's 0.5.

@@ -6,6 +6,7 @@ plane, x across the table towards robot 2, z up). The table top is the plane z =
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -161,6 +162,11 @@ class Scenario:
     def poking_robot(self) -> Robot:
         """Robot 1, the one that pokes."""
         return self.robots[0]
+
+    def bare(self) -> Scenario:
+        """The same table, robots and object without obstacles or divider (where the poke
+        models are built: they describe the object and the arm, not the scene)."""
+        return dataclasses.replace(self, obstacles=(), divider=None)
 
     def static_boxes(self) -> list[Box]:
         """Obstacles and divider parts: everything the arm and object must not touch."""

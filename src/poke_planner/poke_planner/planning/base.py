@@ -16,6 +16,7 @@ from poke_interfaces_py.domain import PlanarPose, PlanResult
 from poke_interfaces_py.scenario import Scenario
 from poke_planner.planning.problem import PlanningProblem, PlanningResult, PlanningStats, Termination
 from poke_planner.planning.propagator import PropagatorFactory
+from poke_planner.planning.rollouts import Rollouts
 from poke_planner.planning.settings import PlannerSettings
 from poke_planner.planning.validity import PoseValidity
 
@@ -33,7 +34,7 @@ class Planner(abc.ABC):
         self.scenario = scenario
         self.settings = settings
         self.propagators = propagators
-        self.propagator = propagators(scenario)
+        self.rollouts = Rollouts(propagators, scenario, settings.rollout_workers)
         self.validity = PoseValidity(scenario, settings.obstacle_clearance)
         # A start is where the object really rests: it may touch an obstacle it grazed, so
         # only overlaps deeper than the contact tolerance make it invalid.
@@ -50,8 +51,8 @@ class Planner(abc.ABC):
         first request is as quick as the others. Nothing, unless a planner has models."""
 
     def close(self) -> None:
-        """Release the planner's propagator."""
-        self.propagator.close()
+        """Release the planner's propagators (and rollout workers)."""
+        self.rollouts.close()
 
     def solve(self, problem: PlanningProblem, termination: Termination | None = None,
               seed: int | None = None) -> PlanningResult:

@@ -3,10 +3,13 @@
 Two departures from SPEC §6, both for S6, where the goal lies beyond the arm's reach:
 uniform samples stay within robot 1's reach (`ConfigurationSampler`), and the goal sample's
 "nearest node" skips nodes whose extension towards the goal already failed
-(`PokeTree.record_extension`).
+(`PokeTree.record_extension`). One shortcut that keeps the method: candidates whose hand the
+hand clearance test puts inside an obstacle are dropped before their IK is solved (the
+simulator would refuse them; in calibration it never refused a feasible strike).
 """
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import numpy as np
@@ -14,10 +17,14 @@ import numpy as np
 from poke_interfaces_py.domain import PlanarPose, PlanResult, PokeAction
 from poke_interfaces_py.geometry import distance, make_poke
 from poke_interfaces_py.outcome import Infeasibility
+from poke_interfaces_py.scenario import Scenario
 from poke_planner.planning.actions import candidate_contacts, sample_speeds
 from poke_planner.planning.base import Planner
+from poke_planner.planning.models.hand_clearance import HandClearance
 from poke_planner.planning.problem import PlanningProblem, PlanningResult, PlanningStats, Termination
+from poke_planner.planning.propagator import PropagatorFactory
 from poke_planner.planning.sampling import ConfigurationSampler
+from poke_planner.planning.settings import PlannerSettings
 from poke_planner.planning.tree import PokeTree, fewest_pokes
 
 MIN_PROGRESS = 1e-3  # a poke that moves the object less than this (m) adds no node
@@ -27,6 +34,12 @@ class PokeRRT(Planner):
     """Grow a tree of poses by the poke that lands closest to q_rand; stop in the goal."""
 
     name = 'pokerrt'
+
+    def __init__(self, scenario: Scenario, propagators: PropagatorFactory,
+                 settings: PlannerSettings = PlannerSettings()) -> None:
+        super().__init__(scenario, propagators, settings)
+        # Candidates whose hand would hit an obstacle are dropped before IK is paid for.
+        self.hand_clearance = HandClearance(scenario.static_boxes(), settings.d_extend)
 
     def _solve(self, problem: PlanningProblem, termination: Termination,
                rng: np.random.Generator) -> PlanningResult:
@@ -62,16 +75,18 @@ class PokeRRT(Planner):
 
     def candidate_actions(self, pose: PlanarPose, target: PlanarPose,
                           rng: np.random.Generator) -> list[PokeAction]:
-        """Cone-filtered contact points with speeds drawn within their feasible range."""
+        """Cone-filtered contact points with speeds drawn within their feasible range; contacts
+        whose hand is predicted to hit an obstacle (`HandClearance`) skip the IK check."""
         settings, height = self.settings, self.scenario.object.half_height
+        probes = [make_poke(point, normal, 1.0, settings.d_extend, height) for point, normal in
+                  candidate_contacts(pose, target, self.scenario.object.size, settings, rng)]
+        probes = [probe for probe in probes if not self.hand_clearance.blocked(
+            *probe.striking_point, probe.direction_yaw)]
         actions = []
-        for point, normal in candidate_contacts(pose, target, self.scenario.object.size,
-                                                settings, rng):
-            probe = make_poke(point, normal, 1.0, settings.d_extend, height)
-            limit = self.propagator.max_speed(pose, probe)
+        for probe, limit in zip(probes, self.rollouts.max_speeds([(pose, p) for p in probes])):
             if isinstance(limit, Infeasibility):
                 continue
-            actions += [make_poke(point, normal, speed, settings.d_extend, height)
+            actions += [dataclasses.replace(probe, speed=speed)
                         for speed in sample_speeds(limit, settings, rng)]
         return actions
 
@@ -89,10 +104,11 @@ class PokeRRT(Planner):
         distance to q_rand), or the first result inside the goal region."""
         start = tree.nodes[near].pose
         best: tuple[float, PlanarPose, PokeAction] | None = None
+        outcomes = self.rollouts.outcomes([(start, action) for action in actions])
         for action in actions:
             if termination.out_of_time():
                 break
-            outcome = self.propagator.propagate(start, action)
+            outcome = next(outcomes)
             if outcome.infeasibility is None:
                 stats.simulated_pokes += 1
             if not outcome.ok or outcome.final_pose.distance_to(start) < MIN_PROGRESS:

@@ -1,8 +1,9 @@
 """PokeRRT* (journal version): an informed PokeRRT that keeps improving its plan's poke count.
 
 It grows one tree of simulated resting poses, like PokeRRT, and after the first solution goes
-on for up to `refine_time_s` (less once the plan has as few pokes as the poke model predicts
-from the start), returning the plan with the fewest pokes. What it adds:
+on for up to `refine_time_fraction` of the time the search took to find it (at most
+`refine_time_s`; less once the plan has as few pokes as the poke model predicts from the
+start), returning the plan with the fewest pokes. What it adds:
 - Δq proposals: the random-poke data set predicts q'_new = q_near ⊕ Δq for each of its pokes
   (a poke's displacement in the object's frame barely depends on where the object rests:
   3 mm median error on 10 cm pokes), the strike speed map says which of them the arm can make
@@ -32,9 +33,10 @@ import numpy as np
 
 from poke_interfaces_py.domain import PlanarPose, PokeAction
 from poke_interfaces_py.geometry import distance
-from poke_interfaces_py.outcome import Infeasibility
+from poke_interfaces_py.outcome import Infeasibility, PokeOutcome
 from poke_interfaces_py.scenario import GoalRegion, Scenario
 from poke_planner.planning.models.goal_distance import GoalDistanceField
+from poke_planner.planning.models.hand_clearance import HandClearanceGrid
 from poke_planner.planning.models.poke_dataset import (
     PokeDataset, load_or_compute_speed_map, load_or_generate,
 )
@@ -90,12 +92,13 @@ class PokeRRTStar(PokeRRT):
         self._dataset: PokeDataset | None = None
         self._speed_map: StrikeSpeedMap | None = None
         self._goal_maps: tuple[GoalRegion, GoalDistanceField, PokesToGoMap] | None = None
+        self._hand_grid: HandClearanceGrid | None = None
 
     @property
     def dataset(self) -> PokeDataset:
         """The random-poke data set, loaded or generated on first use."""
         if self._dataset is None:
-            self._dataset = load_or_generate(self.scenario, self.settings, self.propagators)
+            self._dataset = load_or_generate(self.scenario, self.settings, self.rollouts)
         return self._dataset
 
     @property
@@ -115,9 +118,13 @@ class PokeRRTStar(PokeRRT):
         same goal (building them takes one to two seconds)."""
         if self._goal_maps is None or self._goal_maps[0] != goal:
             field_ = GoalDistanceField(self.scenario, goal)
+            if self._hand_grid is None:
+                self._hand_grid = HandClearanceGrid(self.scenario.table,
+                                                    self.scenario.static_boxes(),
+                                                    self.settings.d_extend)
             pokes_to_go = PokesToGoMap(self.scenario.table, goal, field_, self.dataset,
-                                       self.speed_map, self.settings.d_extend,
-                                       self.settings.speed_margin)
+                                       self.speed_map, self._hand_grid,
+                                       self.settings.d_extend, self.settings.speed_margin)
             self._goal_maps = (goal, field_, pokes_to_go)
         return self._goal_maps[1], self._goal_maps[2]
 
@@ -126,13 +133,16 @@ class PokeRRTStar(PokeRRT):
         field_, pokes_to_go = self.goal_maps(problem.goal)
         search = _Search(problem, termination, PokeTree(problem.start, self.settings.yaw_weight),
                          field_, pokes_to_go, rng, PlanningStats())
+        searching = termination.elapsed()
         self.improve(search, deadline=math.inf, stop_at_goal=True)
         if search.goal_nodes:
             search.stats.initial_pokes = int(search.best)
             start = problem.start
             predicted = float(pokes_to_go.pokes_to_go(start.x, start.y, start.yaw))
-            self.improve(search, termination.elapsed() + self.settings.refine_time_s,
-                         stop_at_goal=False,
+            found = termination.elapsed()
+            refine = min(self.settings.refine_time_s,
+                         self.settings.refine_time_fraction * (found - searching))
+            self.improve(search, found + refine, stop_at_goal=False,
                          good_enough=predicted if math.isfinite(predicted) else 0.0)
         return self.result(search.tree, search.goal_nodes, termination, search.stats)
 
@@ -178,10 +188,11 @@ class PokeRRTStar(PokeRRT):
             goal = PlanarPose(*search.problem.goal.position, 0.0)
             actions = self.candidate_actions(pose, goal, search.rng)
         added = []
+        outcomes = self.rollouts.outcomes([(pose, action) for action in actions])
         for action in actions:
             if search.termination.out_of_time():
                 break
-            new = self.add_outcome(search, near, action)
+            new = self.add_outcome(search, near, action, next(outcomes))
             if new is not None:
                 added.append(new)
                 if search.problem.goal.contains(search.tree.nodes[new].pose):
@@ -205,10 +216,10 @@ class PokeRRTStar(PokeRRT):
                 return [new] if self.keep(search, new) else []
         return []
 
-    def add_outcome(self, search: _Search, near: int, action: PokeAction) -> int | None:
-        """Simulate `action` from node `near` and add the result if it is valid and new."""
+    def add_outcome(self, search: _Search, near: int, action: PokeAction,
+                    outcome: PokeOutcome) -> int | None:
+        """Add the `outcome` of `action` from node `near` if it is valid and new."""
         start = search.tree.nodes[near].pose
-        outcome = self.propagator.propagate(start, action)
         if outcome.infeasibility is None:
             search.stats.simulated_pokes += 1
         if (not outcome.ok or outcome.final_pose.distance_to(start) < MIN_PROGRESS
@@ -255,6 +266,7 @@ class PokeRRTStar(PokeRRT):
             striking_x, striking_y, direction = dataset.strikes(pose, settings.d_extend)
             limit = self.speed_map.max_speed(striking_x, striking_y, direction)
             usable = (dataset.rows[:, 1] <= (1.0 - settings.speed_margin) * limit) & \
+                ~self.hand_clearance.blocked(striking_x, striking_y, direction) & \
                 search.field.slide_is_clear(pose.x, pose.y, predicted[:, 0] - pose.x,
                                             predicted[:, 1] - pose.y)
             goal = search.problem.goal
@@ -273,10 +285,11 @@ class PokeRRTStar(PokeRRT):
         the map let through too fast is slowed down to the margin (it slides a little less
         than predicted, and is simulated anyway)."""
         settings, height = self.settings, self.scenario.object.half_height
+        candidates = [self.dataset.action(int(row), pose, settings.d_extend, height)
+                      for row in rows]
+        limits = self.rollouts.max_speeds([(pose, action) for action in candidates])
         actions = []
-        for row in rows:
-            action = self.dataset.action(int(row), pose, settings.d_extend, height)
-            limit = self.propagator.max_speed(pose, action)
+        for action, limit in zip(candidates, limits):
             if isinstance(limit, Infeasibility):
                 continue
             top = (1.0 - settings.speed_margin) * limit

@@ -92,6 +92,11 @@ class PlannerSettings:
         8,
         'a node whose extension fails this many times in a row is no longer chosen as nearest',
         1, 10000)
+    rollout_workers: int = setting(
+        1,
+        'processes that simulate an iteration\'s candidate pokes (each holds a PyBullet world); '
+        '1 simulates them in the planning process',
+        1, 64)
     # PokeRRT* only
     dataset_size: int = setting(
         300,
@@ -112,6 +117,12 @@ class PlannerSettings:
         'PokeRRT* only: longest time spent after the first solution looking for fewer pokes '
         '(s); the search stops sooner once the plan has as few pokes as the poke model predicts',
         0.0, 3600.0)
+    refine_time_fraction: float = setting(
+        0.5,
+        'PokeRRT* only: the refinement lasts at most this fraction of the time the search took '
+        'to find the first solution (and at most refine_time_s): the informed search\'s first '
+        'plan is nearly always its best, so a quick first plan is not held back for seconds',
+        0.0, 100.0)
     refine_goal_bias: float = setting(
         0.9,
         'PokeRRT* only: star_goal_bias while refining, in [0, 1]',

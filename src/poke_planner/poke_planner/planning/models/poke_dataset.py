@@ -33,6 +33,7 @@ from poke_interfaces_py.scenario import Scenario
 from poke_interfaces_py.geometry import contour_point, make_poke, perimeter
 from poke_planner.planning.models.strike_speed_map import StrikeSpeedMap
 from poke_planner.planning.propagator import PropagatorFactory
+from poke_planner.planning.rollouts import Rollouts
 from poke_planner.planning.settings import PlannerSettings
 
 FORMAT_VERSION = 2
@@ -91,13 +92,13 @@ class PokeDataset:
 
 
 def load_or_generate(scenario: Scenario, settings: PlannerSettings,
-                     propagators: PropagatorFactory) -> PokeDataset:
+                     rollouts: Rollouts) -> PokeDataset:
     """The cached data set for this scenario's object and these settings, generated if absent."""
     payload = {'object': _object_payload(scenario), 'robot': scenario.poking_robot.base,
                'size': settings.dataset_size, 'seed': settings.seed,
                'd_extend': settings.d_extend, 'corner_margin': settings.corner_margin,
                'speeds': (settings.speed_min, settings.speed_max)}
-    rows = _cached('pokes', payload, lambda: generate(scenario, settings, propagators).rows)
+    rows = _cached('pokes', payload, lambda: generate(scenario, settings, rollouts).rows)
     return PokeDataset(rows, scenario.object.size)
 
 
@@ -116,35 +117,32 @@ def load_or_compute_speed_map(scenario: Scenario, settings: PlannerSettings,
     return StrikeSpeedMap(base, speeds)
 
 
-def generate(scenario: Scenario, settings: PlannerSettings,
-             propagators: PropagatorFactory) -> PokeDataset:
+def generate(scenario: Scenario, settings: PlannerSettings, rollouts: Rollouts) -> PokeDataset:
     """Simulate `dataset_size` random pokes (uniform contour point and speed), each struck
-    across the arm's reach on a table without obstacles."""
-    bare = dataclasses.replace(scenario, obstacles=(), divider=None)
+    across the arm's reach on the table without obstacles (on every rollout worker)."""
     rng = np.random.default_rng(settings.seed)
     size, height = scenario.object.size, scenario.object.half_height
     base = scenario.poking_robot.base
-    propagator = propagators(bare)
+    pokes: list[tuple[float, float, PlanarPose, PokeAction]] = []
+    for _ in range(settings.dataset_size):
+        s = float(rng.uniform(0.0, perimeter(size)))
+        speed = float(rng.uniform(settings.speed_min, settings.speed_max))
+        point, normal, corner_distance = contour_point(PlanarPose(0.0, 0.0, 0.0), size, s)
+        if corner_distance < settings.corner_margin:
+            continue
+        start = _pose_striking_across(point, normal, base, settings.d_extend)
+        contact, world_normal, _ = contour_point(start, size, s)
+        pokes.append((s, speed, start,
+                      make_poke(contact, world_normal, speed, settings.d_extend, height)))
+    outcomes = rollouts.outcomes([(start, action) for _, _, start, action in pokes], bare=True)
     rows = []
-    try:
-        for _ in range(settings.dataset_size):
-            s = float(rng.uniform(0.0, perimeter(size)))
-            speed = float(rng.uniform(settings.speed_min, settings.speed_max))
-            point, normal, corner_distance = contour_point(PlanarPose(0.0, 0.0, 0.0), size, s)
-            if corner_distance < settings.corner_margin:
-                continue
-            start = _pose_striking_across(point, normal, base, settings.d_extend)
-            contact, world_normal, _ = contour_point(start, size, s)
-            outcome = propagator.propagate(
-                start, make_poke(contact, world_normal, speed, settings.d_extend, height))
-            if not outcome.ok:
-                continue
-            end = outcome.final_pose
-            c, si = math.cos(start.yaw), math.sin(start.yaw)
-            dx, dy = end.x - start.x, end.y - start.y
-            rows.append((s, speed, c * dx + si * dy, -si * dx + c * dy, end.yaw - start.yaw))
-    finally:
-        propagator.close()
+    for (s, speed, start, _), outcome in zip(pokes, outcomes):
+        if not outcome.ok:
+            continue
+        end = outcome.final_pose
+        c, si = math.cos(start.yaw), math.sin(start.yaw)
+        dx, dy = end.x - start.x, end.y - start.y
+        rows.append((s, speed, c * dx + si * dy, -si * dx + c * dy, end.yaw - start.yaw))
     if not rows:
         raise RuntimeError(f'no feasible random poke for the object of {scenario.name}')
     return PokeDataset(np.array(rows), size)

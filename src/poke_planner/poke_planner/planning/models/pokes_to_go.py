@@ -6,7 +6,8 @@ the distance creeps up to the edge of the reach and stops there. What matters is
 a poke the arm can make lands in the goal, and from where a poke lands there, and so on.
 `PokesToGoMap` answers that on a coarse grid, before the search starts, with the random-poke
 data set as the motion model (displacements in the object's frame), the strike speed map as
-the arm's limits and the goal distance field as the obstacle map. States are (yaw bin, cell):
+the arm's limits, the hand clearance map for strikes the hand cannot make beside obstacles,
+and the goal distance field as the obstacle map. States are (yaw bin, cell):
 which pokes the arm can make depends on which way the object faces. Predictions are coarse
 (2 cm, 22.5°), so the map is a guide for choosing what to simulate, not a bound.
 """
@@ -19,6 +20,7 @@ import numpy as np
 from poke_interfaces_py.domain import PlanarPose
 from poke_interfaces_py.scenario import GoalRegion, Table
 from poke_planner.planning.models.goal_distance import GoalDistanceField
+from poke_planner.planning.models.hand_clearance import HandClearanceGrid
 from poke_planner.planning.models.poke_dataset import PokeDataset
 from poke_planner.planning.models.strike_speed_map import RADII, StrikeSpeedMap
 
@@ -32,8 +34,8 @@ class PokesToGoMap:
     """Fewest predicted pokes from each pose to the goal region (inf: none found)."""
 
     def __init__(self, table: Table, goal: GoalRegion, field: GoalDistanceField,
-                 dataset: PokeDataset, speed_map: StrikeSpeedMap, d_extend: float,
-                 speed_margin: float) -> None:
+                 dataset: PokeDataset, speed_map: StrikeSpeedMap, hand: HandClearanceGrid,
+                 d_extend: float, speed_margin: float) -> None:
         self._table = table
         self._nx = max(1, round((table.x_max - table.x_min) / RESOLUTION))
         self._ny = max(1, round((table.y_max - table.y_min) / RESOLUTION))
@@ -56,9 +58,10 @@ class PokesToGoMap:
             origin = PlanarPose(0.0, 0.0, self._yaw(k))
             moved = dataset.predict(origin)
             striking_x, striking_y, direction = dataset.strikes(origin, d_extend)
-            limit = speed_map.max_speed(sx0 + striking_x, sy0 + striking_y,
-                                        np.broadcast_to(direction, (len(sx0), len(direction))))
-            usable = dataset.rows[:, 1] <= (1.0 - speed_margin) * limit
+            directions = np.broadcast_to(direction, (len(sx0), len(direction)))
+            limit = speed_map.max_speed(sx0 + striking_x, sy0 + striking_y, directions)
+            usable = (dataset.rows[:, 1] <= (1.0 - speed_margin) * limit) & \
+                ~hand.blocked(sx0 + striking_x, sy0 + striking_y, directions)
             lx, ly = sx0 + moved[:, 0], sy0 + moved[:, 1]
             rows, columns = np.nonzero(usable)
             clear = field.slide_is_clear(sx0[rows, 0], sy0[rows, 0], moved[columns, 0],

@@ -11,7 +11,6 @@ simulator still checks every poke it runs, obstacles included.
 """
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 
@@ -41,7 +40,7 @@ class StrikeSpeedMap:
     def compute(cls, scenario: Scenario, d_extend: float,
                 propagators: PropagatorFactory) -> StrikeSpeedMap:
         """Tabulate robot 1's limits for strikes at the scenario object's half height."""
-        bare = dataclasses.replace(scenario, obstacles=(), divider=None)
+        bare = scenario.bare()
         base = scenario.poking_robot.base
         speeds = np.zeros((len(RADII), len(ANGLES)))
         propagator = propagators(bare)

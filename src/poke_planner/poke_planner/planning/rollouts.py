@@ -1,0 +1,109 @@
+"""Candidate pokes evaluated in batches, on worker processes that each hold a forward model.
+
+A planner's iteration asks the forward model about a dozen candidate pokes at once (their
+fastest feasible speeds, then their outcomes), and each answer is independent of the others:
+`Rollouts` splits such a batch into one contiguous chunk per worker, so both cores simulate
+while one plan runs. Results come back in the order asked, so the search is the same whatever
+the number of workers. With one worker everything runs in this process (no pickling, no
+start-up cost), which is what the tests and the multi-process benchmark use.
+
+Workers are spawned (never forked: the planner node plans on a thread beside the ROS
+executor), and each builds the propagator of every scenario it is given once, at start-up.
+"""
+from __future__ import annotations
+
+import multiprocessing
+import os
+import threading
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+
+from poke_interfaces_py.domain import PlanarPose, PokeAction
+from poke_interfaces_py.outcome import Infeasibility, PokeOutcome
+from poke_interfaces_py.scenario import Scenario
+from poke_planner.planning.propagator import Propagator, PropagatorFactory
+
+PARENT_CHECK_S = 1.0  # how often a worker checks that the planning process still exists
+
+Pair = tuple[PlanarPose, PokeAction]
+"""A poke and the resting pose it starts from."""
+
+_worker_models: list[Propagator] = []  # in a worker process: the scene's, the bare table's
+
+
+def _start_worker(propagators: PropagatorFactory, scenarios: Sequence[Scenario]) -> None:
+    _worker_models.extend(propagators(scenario) for scenario in scenarios)
+    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True).start()
+
+
+def _exit_with_parent(parent: int) -> None:
+    """End this worker once the planning process is gone (killed, so it never shut the pool
+    down): a worker waiting for work would otherwise outlive it."""
+    while os.getppid() == parent:
+        time.sleep(PARENT_CHECK_S)
+    os._exit(0)
+
+
+def _max_speeds(table: int, pairs: Sequence[Pair]) -> list[float | Infeasibility]:
+    model = _worker_models[table]
+    return [model.max_speed(start, action) for start, action in pairs]
+
+
+def _outcomes(table: int, pairs: Sequence[Pair]) -> list[PokeOutcome]:
+    model = _worker_models[table]
+    return [model.propagate(start, action) for start, action in pairs]
+
+
+class Rollouts:
+    """Batches of pokes answered by `workers` processes (or this one), on the scenario or, with
+    `bare=True`, on its table without obstacles (where the poke models are built)."""
+
+    def __init__(self, propagators: PropagatorFactory, scenario: Scenario,
+                 workers: int = 1) -> None:
+        self.workers = workers
+        self._propagators, self._scenarios = propagators, (scenario, scenario.bare())
+        self._local: dict[int, Propagator] = {}  # built on first use
+        self._pool: ProcessPoolExecutor | None = None
+        if workers > 1:
+            self._pool = ProcessPoolExecutor(workers, multiprocessing.get_context('spawn'),
+                                             _start_worker, (propagators, self._scenarios))
+            for _ in range(workers):  # start every worker now, in the background
+                self._pool.submit(_max_speeds, 0, ())
+
+    def max_speeds(self, pairs: Sequence[Pair], bare: bool = False) -> list[float | Infeasibility]:
+        """The fastest feasible strike speed of each poke, or why it has none."""
+        table = int(bare)
+        if self._pool is None:
+            return [self._model(table).max_speed(start, action) for start, action in pairs]
+        return self._map(_max_speeds, table, pairs)
+
+    def outcomes(self, pairs: Sequence[Pair], bare: bool = False) -> Iterator[PokeOutcome]:
+        """Where each poke leaves the object, and what went wrong: simulated one by one as
+        the caller reads them in this process (a caller that stops early saves the rest), all
+        at once on workers."""
+        table = int(bare)
+        if self._pool is None:
+            return (self._model(table).propagate(start, action) for start, action in pairs)
+        return iter(self._map(_outcomes, table, pairs))
+
+    def _model(self, table: int) -> Propagator:
+        if table not in self._local:
+            self._local[table] = self._propagators(self._scenarios[table])
+        return self._local[table]
+
+    def _map(self, function: Callable[[int, Sequence[Pair]], list], table: int,
+             pairs: Sequence[Pair]) -> list:
+        if not pairs:
+            return []
+        size = -(-len(pairs) // self.workers)  # ceiling: at most one chunk per worker
+        chunks = [pairs[i:i + size] for i in range(0, len(pairs), size)]
+        futures = [self._pool.submit(function, table, chunk) for chunk in chunks]
+        return [result for future in futures for result in future.result()]
+
+    def close(self) -> None:
+        """Release the propagators (and stop the workers)."""
+        for model in self._local.values():
+            model.close()
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
