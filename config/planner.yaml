@@ -104,6 +104,13 @@ planner_node:
     # the range is feasible. 300: about 240 usable pokes (the rest are too close to a corner
     # or tip the object), a stable mean displacement, in about two seconds of simulation.
     dataset_size: 300
+    # Pokes at speed_max added to the data set (uniform contour points): the longest slides,
+    # which cross a tunnel or pass an obstacle in one go and which uniform speeds rarely
+    # sample. 60 (a fifth of the set): S5, 4 seeds, 4 pokes in a median 0.6 s instead of 5
+    # pokes in 5 s; 26 generated scenes, 3.65 instead of 3.77 mean pokes for 0.2 s more
+    # planning (the maps grow with the set); S6 slower, 2.3 s instead of 1.2 s median.
+    # The mean displacement r (rewiring, nearest) stays that of the random pokes.
+    fastest_pokes: 60
     # Data-set predictions re-simulated per extension: those landing closest to q_rand, or
     # for the goal sample those with the fewest predicted pokes to go. 12: a few well-aimed
     # proposals cost less than the cone-filtered candidates they replace. Against 8 in

@@ -102,6 +102,11 @@ class PlannerSettings:
         300,
         'PokeRRT* only: random pokes simulated for the displacement data set',
         1, 100000)
+    fastest_pokes: int = setting(
+        60,
+        'PokeRRT* only: pokes at speed_max simulated for the data set besides the random ones '
+        '(uniform contour point)',
+        0, 100000)
     delta_q_proposals: int = setting(
         12,
         'PokeRRT* only: data-set predictions re-simulated per extension (closest to q_rand, '

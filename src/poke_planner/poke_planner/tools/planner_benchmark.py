@@ -3,7 +3,11 @@
     make bench-planner TRIALS=20 SCENARIOS=s1,s3,random:50 PLANNERS=pokerrt,pokerrt_star
     python -m poke_planner.tools.planner_benchmark --trials 20 --scenarios s1,random:50:7
 
-Trials run on worker processes (both cores by default). `random:COUNT[:SEED]` stands for the
+Trials run on worker processes (both cores by default; `--workers 1` runs them in this
+process, where a planner may start rollout workers of its own). A trial's planning time is
+the request's: each planner builds its object models first (`Planner.prepare`: PokeRRT*'s
+data set and strike speed map), as planner_node does before it offers its service, and that
+time is its own column ("models s", the median over the planners that built them). `random:COUNT[:SEED]` stands for the
 generated scenarios of `tools.random_scenarios` (tables nobody tuned for), which get
 `--random-trials` trials each (1 unless given). A success counts only if the plan, replayed
 from the start in a fresh world, ends in the goal region (`plan_check.replay_plan`).
@@ -21,6 +25,7 @@ import csv
 import multiprocessing
 import statistics
 import sys
+import time
 import traceback
 from dataclasses import astuple, dataclass, fields
 from pathlib import Path
@@ -64,6 +69,7 @@ class Trial:
     simulated_pokes: int
     budget_s: float = 0.0
     settings: str = ''  # the --setting overrides, 'name=value;...'
+    models_s: float = 0.0  # building the planner's object models before this trial (0: reused)
 
     @property
     def key(self) -> tuple[str, str, int, float, str]:
@@ -115,10 +121,15 @@ def planner_settings(budget: float, settings: str) -> PlannerSettings:
 def _solve(planner_name: str, scenario_path: str, seed: int, budget: float,
            settings: str) -> Trial:
     key = (planner_name, scenario_path, budget, settings)
+    models_s = 0.0
     if key not in _planners:
         scenario = load_scenario(scenario_path)
-        _planners[key] = make_planner(planner_name, scenario, SimPropagator,
-                                      planner_settings(budget, settings))
+        planner = make_planner(planner_name, scenario, SimPropagator,
+                               planner_settings(budget, settings))
+        started = time.perf_counter()
+        planner.prepare()  # as planner_node does before it offers the service
+        models_s = time.perf_counter() - started
+        _planners[key] = planner
     planner = _planners[key]
     problem = PlanningProblem.from_scenario(planner.scenario)
     result = planner.solve(problem, seed=seed)
@@ -132,7 +143,7 @@ def _solve(planner_name: str, scenario_path: str, seed: int, budget: float,
     return Trial(planner_name, planner.scenario.name, seed, result.status.value, verified,
                  problem_text, result.stats.planning_time_s,
                  result.plan.num_pokes if result.plan else 0, result.stats.num_nodes,
-                 result.stats.simulated_pokes, budget, settings)
+                 result.stats.simulated_pokes, budget, settings, models_s)
 
 
 def paper_value(values: dict[str, tuple[float, ...]], planner: str, scenario: str) -> str:
@@ -145,9 +156,11 @@ def paper_value(values: dict[str, tuple[float, ...]], planner: str, scenario: st
 def _row(planner: str, label: str, cell: list[Trial], paper: tuple[str, str]) -> str:
     good = [t for t in cell if t.verified]
     times = [t.planning_time_s for t in cell]
+    built = [t.models_s for t in cell if t.models_s > 0.0]
     return (f'| {planner} | {label} | {len(good) / len(cell):.2f} ({len(good)}/{len(cell)}) | '
             f'{statistics.median(times):.2f} | {np.percentile(times, 90):.2f} | '
             + (f'{statistics.mean(t.pokes for t in good):.2f}' if good else '-') + ' | '
+            + (f'{statistics.median(built):.2f}' if built else '-') + ' | '
             + f'{statistics.mean(t.nodes for t in cell):.0f} | '
             f'{statistics.mean(t.simulated_pokes for t in cell):.0f} | {paper[0]} | {paper[1]} |')
 
@@ -157,8 +170,8 @@ def summary_table(trials: list[Trial], planners: list[str], scenarios: list[str]
     """Markdown: a row per planner and named scenario, one per planner for all the generated
     scenarios together."""
     lines = ['| planner | scenario | success | median plan s | p90 plan s | mean pokes | '
-             'mean nodes | mean sim pokes | paper task s | paper pokes |',
-             '|---|---|---|---|---|---|---|---|---|---|']
+             'median models s | mean nodes | mean sim pokes | paper task s | paper pokes |',
+             '|---|---|---|---|---|---|---|---|---|---|---|']
     for planner in planners:
         for scenario in (s for s in scenarios if s not in generated):
             cell = [t for t in trials if t.planner == planner and t.scenario == scenario]
@@ -190,7 +203,11 @@ def read_done(path: Path) -> list[Trial]:
     if not path.exists():
         return []
     with path.open(newline='') as handle:
-        return [Trial.from_row(row) for row in csv.DictReader(handle)]
+        reader = csv.DictReader(handle)
+        if reader.fieldnames != [f.name for f in fields(Trial)]:
+            raise ValueError(f'{path} has other columns than this benchmark writes: '
+                             f'start over with --fresh or choose another --csv')
+        return [Trial.from_row(row) for row in reader]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -226,7 +243,10 @@ def main(argv: list[str] | None = None) -> int:
             for seed in range(args.random_trials if loaded[path] in generated else args.trials)]
     if args.fresh and args.csv.exists():
         args.csv.unlink()
-    done = read_done(args.csv)
+    try:
+        done = read_done(args.csv)
+    except ValueError as exc:
+        parser.error(str(exc))
     have = {t.key for t in done}
     todo = [job for job in jobs if (job[0], loaded[job[1]], *job[2:]) not in have]
     wanted = {(job[0], loaded[job[1]], *job[2:]) for job in jobs}
@@ -255,13 +275,16 @@ def _run(jobs: list[Job], workers: int, path: Path,
     True if Ctrl-C stopped the sweep."""
     path.parent.mkdir(parents=True, exist_ok=True)
     new = not path.exists()
-    with path.open('a', newline='') as handle, \
-            multiprocessing.get_context('spawn').Pool(workers) as pool:
+    # One worker runs the trials in this process, so that a planner may start its own
+    # rollout workers (a pool's worker processes cannot have children).
+    pool = multiprocessing.get_context('spawn').Pool(workers) if workers > 1 else None
+    with path.open('a', newline='') as handle:
         writer = csv.writer(handle)
         if new:
             writer.writerow([f.name for f in fields(Trial)])
         try:
-            for count, trial in enumerate(pool.imap_unordered(run_trial, jobs), start=1):
+            results = pool.imap_unordered(run_trial, jobs) if pool else map(run_trial, jobs)
+            for count, trial in enumerate(results, start=1):
                 trials.append(trial)
                 writer.writerow(astuple(trial))
                 handle.flush()
@@ -271,8 +294,10 @@ def _run(jobs: list[Job], workers: int, path: Path,
                       f'{trial.seed}: {outcome} in {trial.planning_time_s:.2f} s',
                       file=sys.stderr, flush=True)
         except KeyboardInterrupt:
-            pool.terminate()
             return True
+        finally:
+            if pool is not None:
+                pool.terminate()
     return False
 
 

@@ -36,7 +36,8 @@ from poke_planner.planning.propagator import PropagatorFactory
 from poke_planner.planning.rollouts import Rollouts
 from poke_planner.planning.settings import PlannerSettings
 
-FORMAT_VERSION = 2
+DATASET_VERSION = 3  # 3: a sixth column marks the fastest pokes
+SPEED_MAP_VERSION = 2
 STRIKE_RADIUS = 0.55  # m from robot 1's base: strikes across the reach there reach 1.2 m/s
 STRIKE_HEIGHT_STEP = 0.005
 """Strike heights share a speed map within this band (m). Measured on the map's 1296 cells:
@@ -46,14 +47,16 @@ STRIKE_HEIGHT_STEP = 0.005
 
 @dataclass(frozen=True)
 class PokeDataset:
-    """Rows of (arc length s, speed, dx, dy, dyaw) with displacements in the object frame."""
+    """Rows of (arc length s, speed, dx, dy, dyaw, fastest) with displacements in the object
+    frame; `fastest` is 1 for the extra pokes at the top speed, 0 for the random ones."""
 
     rows: np.ndarray
     size: tuple[float, ...]  # the object's size, which the arc lengths refer to
 
     @property
     def mean_displacement(self) -> float:
-        return float(np.mean(self._displacements))
+        """The journal's r: the mean displacement of the random pokes."""
+        return float(np.mean(self._displacements[self.rows[:, 5] == 0.0]))
 
     @property
     def max_displacement(self) -> float:
@@ -97,8 +100,10 @@ def load_or_generate(scenario: Scenario, settings: PlannerSettings,
     payload = {'object': _object_payload(scenario), 'robot': scenario.poking_robot.base,
                'size': settings.dataset_size, 'seed': settings.seed,
                'd_extend': settings.d_extend, 'corner_margin': settings.corner_margin,
-               'speeds': (settings.speed_min, settings.speed_max)}
-    rows = _cached('pokes', payload, lambda: generate(scenario, settings, rollouts).rows)
+               'speeds': (settings.speed_min, settings.speed_max),
+               'fastest': settings.fastest_pokes}
+    rows = _cached('pokes', DATASET_VERSION, payload,
+                   lambda: generate(scenario, settings, rollouts).rows)
     return PokeDataset(rows, scenario.object.size)
 
 
@@ -112,37 +117,44 @@ def load_or_compute_speed_map(scenario: Scenario, settings: PlannerSettings,
     payload = {'robot': base, 'height': height, 'd_extend': settings.d_extend}
     size = (*scenario.object.size[:2], 2.0 * height)
     banded = dataclasses.replace(scenario, object=dataclasses.replace(scenario.object, size=size))
-    speeds = _cached('strike-speeds', payload,
+    speeds = _cached('strike-speeds', SPEED_MAP_VERSION, payload,
                      lambda: StrikeSpeedMap.compute(banded, settings.d_extend, propagators).speeds)
     return StrikeSpeedMap(base, speeds)
 
 
 def generate(scenario: Scenario, settings: PlannerSettings, rollouts: Rollouts) -> PokeDataset:
-    """Simulate `dataset_size` random pokes (uniform contour point and speed), each struck
-    across the arm's reach on the table without obstacles (on every rollout worker)."""
+    """Simulate `dataset_size` random pokes (uniform contour point and speed) and
+    `fastest_pokes` more at the top speed, each struck across the arm's reach on the table
+    without obstacles (on every rollout worker). The fastest are the pokes that carry the
+    object farthest, through a tunnel or past an obstacle in one go; uniform speeds alone
+    leave few of them near the top."""
     rng = np.random.default_rng(settings.seed)
     size, height = scenario.object.size, scenario.object.half_height
     base = scenario.poking_robot.base
-    pokes: list[tuple[float, float, PlanarPose, PokeAction]] = []
-    for _ in range(settings.dataset_size):
+    pokes: list[tuple[float, float, bool, PlanarPose, PokeAction]] = []
+    for i in range(settings.dataset_size + settings.fastest_pokes):
         s = float(rng.uniform(0.0, perimeter(size)))
         speed = float(rng.uniform(settings.speed_min, settings.speed_max))
+        fastest = i >= settings.dataset_size
+        if fastest:
+            speed = settings.speed_max
         point, normal, corner_distance = contour_point(PlanarPose(0.0, 0.0, 0.0), size, s)
         if corner_distance < settings.corner_margin:
             continue
         start = _pose_striking_across(point, normal, base, settings.d_extend)
         contact, world_normal, _ = contour_point(start, size, s)
-        pokes.append((s, speed, start,
+        pokes.append((s, speed, fastest, start,
                       make_poke(contact, world_normal, speed, settings.d_extend, height)))
-    outcomes = rollouts.outcomes([(start, action) for _, _, start, action in pokes], bare=True)
+    outcomes = rollouts.outcomes([(start, action) for *_, start, action in pokes], bare=True)
     rows = []
-    for (s, speed, start, _), outcome in zip(pokes, outcomes):
+    for (s, speed, fastest, start, _), outcome in zip(pokes, outcomes):
         if not outcome.ok:
             continue
         end = outcome.final_pose
         c, si = math.cos(start.yaw), math.sin(start.yaw)
         dx, dy = end.x - start.x, end.y - start.y
-        rows.append((s, speed, c * dx + si * dy, -si * dx + c * dy, end.yaw - start.yaw))
+        rows.append((s, speed, c * dx + si * dy, -si * dx + c * dy, end.yaw - start.yaw,
+                     float(fastest)))
     if not rows:
         raise RuntimeError(f'no feasible random poke for the object of {scenario.name}')
     return PokeDataset(np.array(rows), size)
@@ -171,9 +183,10 @@ def cache_dir() -> Path:
     return Path(os.environ.get('POKERRT_CACHE_DIR', Path.home() / '.cache' / 'pokerrt'))
 
 
-def _cached(prefix: str, payload: dict, build: Callable[[], np.ndarray]) -> np.ndarray:
-    """The array cached for `payload`, built and stored if absent."""
-    text = json.dumps({'version': FORMAT_VERSION, **payload}, sort_keys=True, default=str)
+def _cached(prefix: str, version: int, payload: dict,
+            build: Callable[[], np.ndarray]) -> np.ndarray:
+    """The array cached for `payload` in format `version`, built and stored if absent."""
+    text = json.dumps({'version': version, **payload}, sort_keys=True, default=str)
     path = cache_dir() / f'{prefix}-{hashlib.sha256(text.encode()).hexdigest()[:16]}.npy'
     if path.exists():
         return np.load(path)

@@ -28,6 +28,7 @@ RESOLUTION = 0.02  # m per cell
 YAWS = 16  # object yaw bins (22.5°): the state is (yaw bin, cell)
 REACH_WITH_OBJECT = RADII[-1] + 0.15  # m: a striking point is within 0.15 m of the centre
 MAX_POKES = 20  # value iteration stops here; cells needing more count as unreachable
+UNREACHED = 255  # a byte count that stands for "no poke sequence found"
 
 
 class PokesToGoMap:
@@ -91,18 +92,23 @@ class PokesToGoMap:
 
     def _iterate(self, landings: list[np.ndarray]) -> None:
         """Bellman updates pokes(s) = 1 + min over feasible pokes of pokes(landing), where
-        `landings[k]` holds the landing state of each poke from each start cell at yaw bin k."""
+        `landings[k]` holds the landing state of each poke from each start cell at yaw bin k.
+        Counts are bytes (UNREACHED for inf; they never exceed MAX_POKES): the gathers over
+        millions of landings dominate, and bytes read and compare faster than floats."""
+        pokes = np.where(np.isfinite(self._pokes), self._pokes, UNREACHED).astype(np.uint8)
         for _ in range(MAX_POKES):
-            # Index -1 (into the goal) reads 0, index -2 (unusable) reads inf.
-            extended = np.concatenate([self._pokes.ravel(), [np.inf, 0.0]])
+            # Index -1 (into the goal) reads 0, index -2 (unusable) reads UNREACHED.
+            extended = np.concatenate([pokes.ravel(), np.array([UNREACHED, 0], dtype=np.uint8)])
             changed = False
             for k, landing in enumerate(landings):
-                current = self._pokes[k, self._starts]
-                updated = np.minimum(current, 1.0 + extended[landing].min(axis=1))
+                current = pokes[k, self._starts]
+                best = extended[landing].min(axis=1)
+                updated = np.minimum(current, np.where(best == UNREACHED, UNREACHED, best + 1))
                 changed |= not np.array_equal(updated, current)
-                self._pokes[k, self._starts] = updated
+                pokes[k, self._starts] = updated
             if not changed:
                 break
+        self._pokes = np.where(pokes == UNREACHED, np.inf, pokes.astype(float))
 
     def pokes_to_go(self, x: np.ndarray | float, y: np.ndarray | float,
                     yaw: np.ndarray | float) -> np.ndarray:
