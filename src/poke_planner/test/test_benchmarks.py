@@ -61,3 +61,27 @@ def test_setting_overrides_follow_the_parameter_rule():
         planner_benchmark.planner_settings(30, 'speed=2')
     with pytest.raises(ValueError, match="parameter 'dataset_size' must be an integer"):
         planner_benchmark.planner_settings(30, 'dataset_size=1.5')
+
+
+def test_models_are_built_before_the_first_trial_and_timed_apart(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv('POKERRT_CACHE_DIR', str(tmp_path / 'cache'))
+    path = tmp_path / 'planner.csv'
+    assert planner_benchmark.main([
+        '--planners', 'pokerrt_star', '--scenarios', 's1', '--trials', '2', '--workers', '1',
+        '--budget', '30', '--setting', 'dataset_size=20', '--setting', 'fastest_pokes=5',
+        '--setting', 'rollout_workers=2', '--csv', str(path)]) == 0
+    with path.open() as handle:
+        rows = list(csv.DictReader(handle))
+    # The cold cache's data set is simulated once, before seed 0, on the planner's two
+    # rollout workers (trials run in this process, so the planner may start them).
+    assert [float(r['models_s']) > 0.0 for r in rows] == [True, False]
+    assert all(r['status'] == 'SUCCESS' for r in rows)
+    assert '| median models s |' in capsys.readouterr().out
+
+
+def test_a_csv_with_other_columns_is_refused_not_mixed(tmp_path, capsys):
+    path = tmp_path / 'planner.csv'
+    path.write_text('planner,scenario,seed\npokerrt,s1,0\n')
+    with pytest.raises(SystemExit):
+        planner_benchmark.main(['--planners', 'pokerrt', '--scenarios', 's1', '--csv', str(path)])
+    assert 'start over with --fresh' in capsys.readouterr().err

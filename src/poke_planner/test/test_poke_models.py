@@ -10,9 +10,9 @@ from poke_interfaces_py.geometry import make_poke
 from poke_interfaces_py.outcome import Infeasibility
 from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.planning.models.goal_distance import GoalDistanceField
-from poke_planner.planning.models.hand_clearance import HandClearanceGrid
 from poke_planner.planning.models.poke_dataset import load_or_compute_speed_map, load_or_generate
 from poke_planner.planning.models.pokes_to_go import PokesToGoMap
+from poke_planner.planning.models.strike_grid import StrikeGrid
 from poke_planner.planning.rollouts import Rollouts
 from poke_planner.planning.settings import PlannerSettings
 from poke_sim_bridge.propagator import SimPropagator
@@ -118,9 +118,9 @@ def test_data_set_predictions_transfer_to_other_resting_poses(s1, models):
 def test_pokes_to_go_is_zero_in_the_goal_and_needs_more_pokes_farther_away(s1, models):
     dataset, speed_map = models
     field = GoalDistanceField(s1, s1.goal)
-    hand = HandClearanceGrid(s1.table, s1.static_boxes(), SETTINGS.d_extend)
-    pokes = PokesToGoMap(s1.table, s1.goal, field, dataset, speed_map, hand, SETTINGS.d_extend,
-                         SETTINGS.speed_margin)
+    strikes = StrikeGrid(s1.table, s1.static_boxes(), speed_map, SETTINGS.d_extend)
+    pokes = PokesToGoMap(s1.table, s1.goal, field, dataset, strikes, s1.poking_robot.base,
+                         SETTINGS.d_extend, SETTINGS.speed_margin)
     assert pokes.pokes_to_go(*s1.goal.position, 0.0) == 0.0
     start = s1.object.start
     from_start = pokes.pokes_to_go(start.x, start.y, start.yaw)

@@ -10,7 +10,9 @@ from poke_interfaces_py.geometry import contour_point, make_poke, perimeter
 from poke_interfaces_py.outcome import InfeasibleKind, Infeasibility
 from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.planning import make_planner
-from poke_planner.planning.models.hand_clearance import HandClearance, HandClearanceGrid
+from poke_planner.planning.models.hand_clearance import HandClearance
+from poke_planner.planning.models.poke_dataset import load_or_compute_speed_map
+from poke_planner.planning.models.strike_grid import RESOLUTION, StrikeGrid
 from poke_planner.planning.problem import PlanningProblem
 from poke_planner.planning.rollouts import Rollouts
 from poke_planner.planning.settings import PlannerSettings
@@ -72,10 +74,20 @@ def test_a_planner_on_two_rollout_workers_finds_the_same_plan():
     assert plans[0] is not None and plans[0] == plans[1]
 
 
-def test_hand_clearance_never_refuses_a_strike_the_simulator_allows():
+def grid_speed(grid, scenario, action):
+    """The strike grid's limit for `action`'s strike."""
+    i = np.floor((action.striking_point[0] - scenario.table.x_min) / RESOLUTION).astype(int)
+    j = np.floor((action.striking_point[1] - scenario.table.y_min) / RESOLUTION).astype(int)
+    return float(grid.max_speed(np.array(i), np.array(j),
+                                grid.direction_bin(action.direction_yaw)))
+
+
+def test_hand_clearance_never_refuses_a_strike_the_simulator_allows(tmp_path, monkeypatch):
+    monkeypatch.setenv('POKERRT_CACHE_DIR', str(tmp_path))
     s5 = load_scenario('s5')
     hand = HandClearance(s5.static_boxes(), 0.03)
-    grid = HandClearanceGrid(s5.table, s5.static_boxes(), 0.03)
+    speed_map = load_or_compute_speed_map(s5, PlannerSettings(), SimPropagator)
+    grid = StrikeGrid(s5.table, s5.static_boxes(), speed_map, 0.03)
     blocked = free = 0
     with SimPropagator(s5) as simulator:
         for pose, action in random_pokes(s5, 150, seed=5, near_obstacles=True):
@@ -85,20 +97,24 @@ def test_hand_clearance_never_refuses_a_strike_the_simulator_allows():
             collides = isinstance(limit, Infeasibility) and limit.kind in COLLISIONS
             predicted = bool(hand.blocked(*action.striking_point, action.direction_yaw))
             assert not predicted or collides, (pose, action, limit)
-            # The grid is a coarser, more permissive reading of the same test.
-            assert not grid.blocked(*action.striking_point, action.direction_yaw) or predicted
+            # The grid's hand test is a coarser, more permissive reading of the same test: where
+            # the exact test and the speed map let a strike through, so does the grid.
+            exact_limit = float(speed_map.max_speed(*action.striking_point,
+                                                    action.direction_yaw))
+            if not predicted and exact_limit > 0.3:
+                assert grid_speed(grid, s5, action) > 0.0, (pose, action)
             blocked += predicted
             free += not collides
     assert blocked >= 10 and free >= 10  # the sample had both kinds of strike
 
 
-def test_hand_clearance_blocks_a_strike_into_a_wall_and_nothing_on_an_empty_table():
-    s5 = load_scenario('s5')
-    wall = next(box for box in s5.divider.boxes(s5.table) if box.base_z == 0.0)
+def test_hand_clearance_blocks_a_strike_along_a_wall_and_nothing_on_an_empty_table():
+    s5 = load_scenario('s5')  # a divider along x at y = 0, 4 cm thick
     hand = HandClearance(s5.static_boxes(), 0.03)
-    x, y = wall.center
-    # Striking across the wall's face from just beside it (the hand's bar lies on the wall).
-    assert hand.blocked(x + 0.02, y, 0.0 if s5.divider.along == 'y' else math.pi / 2)
-    assert not HandClearance((), 0.03).blocked(x, y, 0.0)
-    empty = HandClearanceGrid(s5.table, (), 0.03)
-    assert not empty.blocked(np.array([x]), np.array([y]), np.array([0.0])).any()
+    x = 0.3  # beside the wall, away from the tunnel
+    # Striking along the wall 3 cm from its face: the 20 cm wide hand reaches over it.
+    assert hand.blocked(x, 0.05, 0.0)
+    # The same strike 12 cm from the face, and striking away from the wall, are free.
+    assert not hand.blocked(x, 0.14, 0.0)
+    assert not hand.blocked(x, 0.08, math.pi / 2)
+    assert not HandClearance((), 0.03).blocked(x, 0.05, 0.0)

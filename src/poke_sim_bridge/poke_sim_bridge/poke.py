@@ -40,10 +40,16 @@ class PokeSettings:
     # The strike is a few centimetres long: the Jacobian barely changes between steps.
     jacobian_update_steps: int = 4
     # Execution only (`PokeSimulator.execute`): joint-space moves before and after the strike,
-    # each a straight line in joint space whose slowest joint runs at this fraction of its
+    # each a straight line in joint space whose slowest joint runs at a fraction of its
     # velocity limit, then held for `settle_time` so the position controller catches up.
+    # The descent from `approach_height` above the striking point and the lift after the
+    # strike run at `approach_speed_fraction` (near the table and the obstacles, where the
+    # arm's lag behind its targets matters: at 0.75 and 1.0 it touched the table); the
+    # transfers between the stowed configuration and those points, high above the table, at
+    # `transfer_speed_fraction`.
     approach_height: float = 0.12
     approach_speed_fraction: float = 0.5
+    transfer_speed_fraction: float = 1.0
     settle_time: float = 0.1
 
 
@@ -192,14 +198,16 @@ class PokeSimulator:
         configs, q_above, q_lift = plan
         notify = on_phase or (lambda phase: None)
         notify('MOVING')
-        sim_time = self._move_joints(q_above, 0.0, on_step)
-        sim_time = self._move_joints(configs.strike, sim_time, on_step)
+        s = self.settings
+        sim_time = self._move_joints(q_above, s.transfer_speed_fraction, 0.0, on_step)
+        sim_time = self._move_joints(configs.strike, s.approach_speed_fraction, sim_time, on_step)
         notify('STRIKING')
         flags = {'arm_collision': False, 'object_collision': False}
         sim_time += self._strike(action, flags, on_step, stop_at_object_contact=False)
         notify('RETRACTING')
-        sim_time = self._move_joints(q_lift, sim_time, on_step)
-        sim_time = self._move_joints(STOW_CONFIGURATION, sim_time, on_step)
+        sim_time = self._move_joints(q_lift, s.approach_speed_fraction, sim_time, on_step)
+        sim_time = self._move_joints(STOW_CONFIGURATION, s.transfer_speed_fraction, sim_time,
+                                     on_step)
         # The real object keeps sliding whatever it touched: follow it until it rests.
         sim_time, off_table, tipped = self._slide(sim_time, flags, on_step,
                                                   stop_at_object_contact=False)
@@ -280,11 +288,13 @@ class PokeSimulator:
                                  'no collision-free approach from above the striking point')
         return configs, q_above, q_lift
 
-    def _move_joints(self, target: np.ndarray, sim_time: float, on_step: StepHook | None) -> float:
-        """Joint-space straight line to `target` under position control, joint-speed limited."""
+    def _move_joints(self, target: np.ndarray, speed_fraction: float, sim_time: float,
+                     on_step: StepHook | None) -> float:
+        """Joint-space straight line to `target` under position control, its slowest joint at
+        `speed_fraction` of its velocity limit."""
         world, arm = self.world, self.world.arm
         start = arm.configuration()
-        speeds = self.settings.approach_speed_fraction * arm.velocity_limits
+        speeds = speed_fraction * arm.velocity_limits
         duration = max(float(np.max(np.abs(target - start) / speeds)), world.time_step)
         elapsed = 0.0
         while elapsed < duration + self.settings.settle_time:

@@ -36,11 +36,11 @@ from poke_interfaces_py.geometry import distance
 from poke_interfaces_py.outcome import Infeasibility, PokeOutcome
 from poke_interfaces_py.scenario import GoalRegion, Scenario
 from poke_planner.planning.models.goal_distance import GoalDistanceField
-from poke_planner.planning.models.hand_clearance import HandClearanceGrid
 from poke_planner.planning.models.poke_dataset import (
     PokeDataset, load_or_compute_speed_map, load_or_generate,
 )
 from poke_planner.planning.models.pokes_to_go import PokesToGoMap
+from poke_planner.planning.models.strike_grid import StrikeGrid
 from poke_planner.planning.models.strike_speed_map import StrikeSpeedMap
 from poke_planner.planning.pokerrt import MIN_PROGRESS, PokeRRT
 from poke_planner.planning.problem import (
@@ -92,7 +92,7 @@ class PokeRRTStar(PokeRRT):
         self._dataset: PokeDataset | None = None
         self._speed_map: StrikeSpeedMap | None = None
         self._goal_maps: tuple[GoalRegion, GoalDistanceField, PokesToGoMap] | None = None
-        self._hand_grid: HandClearanceGrid | None = None
+        self._strike_grid: StrikeGrid | None = None
 
     @property
     def dataset(self) -> PokeDataset:
@@ -109,21 +109,26 @@ class PokeRRTStar(PokeRRT):
                                                         self.propagators)
         return self._speed_map
 
+    @property
+    def strike_grid(self) -> StrikeGrid:
+        """Speed limits and hand clearance tabulated for the pokes-to-go map, on first use."""
+        if self._strike_grid is None:
+            self._strike_grid = StrikeGrid(self.scenario.table, self.scenario.static_boxes(),
+                                           self.speed_map, self.settings.d_extend)
+        return self._strike_grid
+
     def prepare(self) -> None:
-        """Load (or, on a cold cache, simulate) the data set and the strike speed map."""
-        self._dataset, self._speed_map = self.dataset, self.speed_map
+        """Load (or, on a cold cache, simulate) the data set and the strike speed map, and
+        tabulate the strike grid: everything but the goal's own maps."""
+        self._dataset, self._strike_grid = self.dataset, self.strike_grid
 
     def goal_maps(self, goal: GoalRegion) -> tuple[GoalDistanceField, PokesToGoMap]:
         """The distance field and pokes-to-go map of `goal`, kept while requests ask for the
         same goal (building them takes one to two seconds)."""
         if self._goal_maps is None or self._goal_maps[0] != goal:
             field_ = GoalDistanceField(self.scenario, goal)
-            if self._hand_grid is None:
-                self._hand_grid = HandClearanceGrid(self.scenario.table,
-                                                    self.scenario.static_boxes(),
-                                                    self.settings.d_extend)
             pokes_to_go = PokesToGoMap(self.scenario.table, goal, field_, self.dataset,
-                                       self.speed_map, self._hand_grid,
+                                       self.strike_grid, self.scenario.poking_robot.base,
                                        self.settings.d_extend, self.settings.speed_margin)
             self._goal_maps = (goal, field_, pokes_to_go)
         return self._goal_maps[1], self._goal_maps[2]

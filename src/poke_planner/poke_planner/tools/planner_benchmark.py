@@ -298,6 +298,10 @@ def _run(jobs: list[Job], workers: int, path: Path,
         finally:
             if pool is not None:
                 pool.terminate()
+            else:  # this process's planners (and their rollout workers) end with the sweep
+                for planner in _planners.values():
+                    planner.close()
+                _planners.clear()
     return False
 
 

@@ -11,9 +11,8 @@ striking point predicted 614 of the 663 collisions and no strike that is free. T
 filter for candidates: the simulator still checks every poke it runs.
 
 `HandClearance.blocked` tests the bar exactly (the planners' candidates, a few hundred per
-iteration); `HandClearanceGrid` tabulates it on a grid of striking points and directions for
-the pokes-to-go map's millions of strikes, with the bar shrunk by the grid's own rounding so
-that it never refuses a strike the exact test allows (it misses a few blocked ones instead).
+iteration); `StrikeGrid` tabulates it, with the bar shrunk by the grid's own rounding, for the
+pokes-to-go map's millions of strikes.
 """
 from __future__ import annotations
 
@@ -22,13 +21,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from poke_interfaces_py.scenario import Box, Table
+from poke_interfaces_py.scenario import Box
 
 HALF_WIDTH = 0.10  # m across the strike
 BEHIND = 0.02  # m behind the striking point
 FOLLOW_THROUGH = 0.01  # m past the contact point (PokeSettings.follow_through)
-RESOLUTION = 0.005  # m per striking-point cell of the grid
-DIRECTIONS = 72  # strike direction bins of the grid (5 degrees)
 
 
 class HandClearance:
@@ -74,42 +71,3 @@ class HandClearance:
             footprint = bx * np.abs(ax * bc + ay * bs) + by * np.abs(-ax * bs + ay * bc)
             overlap &= np.abs(dx * ax + dy * ay) <= bar + footprint
         return overlap
-
-
-class HandClearanceGrid:
-    """`HandClearance` read from a table of striking cells x direction bins (nearest), built
-    with a bar shrunk by the largest displacement rounding causes: never more blocked."""
-
-    def __init__(self, table: Table, boxes: Sequence[Box], d_extend: float) -> None:
-        self._table = table
-        self._nx = max(1, round((table.x_max - table.x_min) / RESOLUTION))
-        self._ny = max(1, round((table.y_max - table.y_min) / RESOLUTION))
-        self._blocked = np.zeros((DIRECTIONS, self._nx * self._ny), dtype=bool)
-        if not boxes:
-            return
-        # A point is at most half a cell diagonal from its cell's centre and a direction half a
-        # bin from its bin's (a turn about the striking point): no point of the bar moves by
-        # more than that, so the shrunk bar read from the grid lies inside the exact one.
-        bin_half = math.pi / DIRECTIONS
-        rounding = (RESOLUTION / math.sqrt(2.0)
-                    + math.hypot(HALF_WIDTH, max(BEHIND, d_extend + FOLLOW_THROUGH)) * bin_half)
-        exact = HandClearance(boxes, d_extend, shrink=rounding)
-        ix, iy = np.meshgrid(np.arange(self._nx), np.arange(self._ny), indexing='ij')
-        x = table.x_min + RESOLUTION * (ix.ravel() + 0.5)
-        y = table.y_min + RESOLUTION * (iy.ravel() + 0.5)
-        for box in boxes:  # only the cells near each box can be blocked by it
-            near = np.flatnonzero(np.hypot(x - box.center[0], y - box.center[1])
-                                  <= exact.reach + math.hypot(*box.size[:2]) / 2.0)
-            for k in range(DIRECTIONS):
-                hit = exact.blocked(x[near], y[near], -math.pi + 2.0 * bin_half * k, (box,))
-                self._blocked[k, near] |= hit
-
-    def blocked(self, striking_x: np.ndarray, striking_y: np.ndarray,
-                direction_yaw: np.ndarray) -> np.ndarray:
-        """Whether each strike is predicted to collide (off the table: not predicted)."""
-        i = np.floor((np.asarray(striking_x) - self._table.x_min) / RESOLUTION).astype(int)
-        j = np.floor((np.asarray(striking_y) - self._table.y_min) / RESOLUTION).astype(int)
-        inside = (i >= 0) & (i < self._nx) & (j >= 0) & (j < self._ny)
-        k = np.rint((np.asarray(direction_yaw) + math.pi) / (2.0 * math.pi / DIRECTIONS))
-        cell = np.where(inside, i * self._ny + j, 0)
-        return inside & self._blocked[k.astype(int) % DIRECTIONS, cell]

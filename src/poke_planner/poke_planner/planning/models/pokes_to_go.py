@@ -5,8 +5,8 @@ reach, and pokes aimed straight at it are radial, slow and short, so a search th
 the distance creeps up to the edge of the reach and stops there. What matters is from where
 a poke the arm can make lands in the goal, and from where a poke lands there, and so on.
 `PokesToGoMap` answers that on a coarse grid, before the search starts, with the random-poke
-data set as the motion model (displacements in the object's frame), the strike speed map as
-the arm's limits, the hand clearance map for strikes the hand cannot make beside obstacles,
+data set as the motion model (displacements in the object's frame), the strike grid as the
+arm's limits (the strike speed map, and the hand clearance for strikes beside obstacles),
 and the goal distance field as the obstacle map. States are (yaw bin, cell):
 which pokes the arm can make depends on which way the object faces. Predictions are coarse
 (2 cm, 22.5°), so the map is a guide for choosing what to simulate, not a bound.
@@ -20,9 +20,9 @@ import numpy as np
 from poke_interfaces_py.domain import PlanarPose
 from poke_interfaces_py.scenario import GoalRegion, Table
 from poke_planner.planning.models.goal_distance import GoalDistanceField
-from poke_planner.planning.models.hand_clearance import HandClearanceGrid
 from poke_planner.planning.models.poke_dataset import PokeDataset
-from poke_planner.planning.models.strike_speed_map import RADII, StrikeSpeedMap
+from poke_planner.planning.models.strike_grid import RESOLUTION as STRIKE_CELL, StrikeGrid
+from poke_planner.planning.models.strike_speed_map import RADII
 
 RESOLUTION = 0.02  # m per cell
 YAWS = 16  # object yaw bins (22.5°): the state is (yaw bin, cell)
@@ -35,7 +35,7 @@ class PokesToGoMap:
     """Fewest predicted pokes from each pose to the goal region (inf: none found)."""
 
     def __init__(self, table: Table, goal: GoalRegion, field: GoalDistanceField,
-                 dataset: PokeDataset, speed_map: StrikeSpeedMap, hand: HandClearanceGrid,
+                 dataset: PokeDataset, strikes: StrikeGrid, base: tuple[float, float, float],
                  d_extend: float, speed_margin: float) -> None:
         self._table = table
         self._nx = max(1, round((table.x_max - table.x_min) / RESOLUTION))
@@ -48,10 +48,14 @@ class PokesToGoMap:
         self._pokes = np.full((YAWS, cells), np.inf)
         self._pokes[:, in_goal] = 0.0
         # Only cells the object may occupy and from which robot 1 may reach it start a poke.
-        base = speed_map.base
         self._starts = np.flatnonzero(np.isfinite(field.distance(cx, cy))
                                       & (np.hypot(cx - base[0], cy - base[1]) <= REACH_WITH_OBJECT))
-        sx0, sy0 = cx[self._starts, None], cy[self._starts, None]
+        si, sj = ix.ravel()[self._starts, None], iy.ravel()[self._starts, None]
+        sx0, sy0 = cx[self._starts], cy[self._starts]
+        # Map cells are a whole number of strike cells: a point at offset o from a map cell's
+        # centre lies in strike cell ratio * i + floor((RESOLUTION / 2 + o) / strike cell).
+        ratio = round(RESOLUTION / STRIKE_CELL)
+        top = (1.0 - speed_margin) * dataset.rows[:, 1]
         # Per yaw bin: the state (yaw bin, cell) each poke from each start cell leads to
         # (-1: into the goal, -2: unusable).
         landings = []
@@ -59,20 +63,23 @@ class PokesToGoMap:
             origin = PlanarPose(0.0, 0.0, self._yaw(k))
             moved = dataset.predict(origin)
             striking_x, striking_y, direction = dataset.strikes(origin, d_extend)
-            directions = np.broadcast_to(direction, (len(sx0), len(direction)))
-            limit = speed_map.max_speed(sx0 + striking_x, sy0 + striking_y, directions)
-            usable = (dataset.rows[:, 1] <= (1.0 - speed_margin) * limit) & \
-                ~hand.blocked(sx0 + striking_x, sy0 + striking_y, directions)
-            lx, ly = sx0 + moved[:, 0], sy0 + moved[:, 1]
-            rows, columns = np.nonzero(usable)
-            clear = field.slide_is_clear(sx0[rows, 0], sy0[rows, 0], moved[columns, 0],
-                                         moved[columns, 1])
-            usable[rows[~clear], columns[~clear]] = False
-            cell = self._cell(lx, ly)
-            reached = np.hypot(lx - goal.position[0], ly - goal.position[1]) <= goal.tolerance
-            state = self._yaw_bin(moved[:, 2]) * cells + cell
-            landings.append(np.where(usable & reached, -1, np.where(
-                usable & (cell >= 0), state, -2)).astype(np.int32))
+            di = np.floor((RESOLUTION / 2.0 + striking_x) / STRIKE_CELL).astype(int)
+            dj = np.floor((RESOLUTION / 2.0 + striking_y) / STRIKE_CELL).astype(int)
+            usable = top <= strikes.max_speed(ratio * si + di, ratio * sj + dj,
+                                              strikes.direction_bin(direction))
+            starts, pokes = np.nonzero(usable)
+            clear = field.slide_is_clear(sx0[starts], sy0[starts], moved[pokes, 0],
+                                         moved[pokes, 1])
+            starts, pokes = starts[clear], pokes[clear]
+            li = si[starts, 0] + np.floor(0.5 + moved[pokes, 0] / RESOLUTION).astype(int)
+            lj = sj[starts, 0] + np.floor(0.5 + moved[pokes, 1] / RESOLUTION).astype(int)
+            on_grid = (li >= 0) & (li < self._nx) & (lj >= 0) & (lj < self._ny)
+            reached = np.hypot(sx0[starts] + moved[pokes, 0] - goal.position[0],
+                               sy0[starts] + moved[pokes, 1] - goal.position[1]) <= goal.tolerance
+            state = self._yaw_bin(moved[pokes, 2]) * cells + li * self._ny + lj
+            landing = np.full(usable.shape, -2, dtype=np.int32)
+            landing[starts, pokes] = np.where(reached, -1, np.where(on_grid, state, -2))
+            landings.append(landing)
         self._iterate(landings)
 
     @staticmethod
@@ -93,6 +100,8 @@ class PokesToGoMap:
     def _iterate(self, landings: list[np.ndarray]) -> None:
         """Bellman updates pokes(s) = 1 + min over feasible pokes of pokes(landing), where
         `landings[k]` holds the landing state of each poke from each start cell at yaw bin k.
+        Every poke counts one, so this is a breadth-first search: a state's count is final
+        the first time it is finite, and each sweep only revisits the states still unreached.
         Counts are bytes (UNREACHED for inf; they never exceed MAX_POKES): the gathers over
         millions of landings dominate, and bytes read and compare faster than floats."""
         pokes = np.where(np.isfinite(self._pokes), self._pokes, UNREACHED).astype(np.uint8)
@@ -101,11 +110,13 @@ class PokesToGoMap:
             extended = np.concatenate([pokes.ravel(), np.array([UNREACHED, 0], dtype=np.uint8)])
             changed = False
             for k, landing in enumerate(landings):
-                current = pokes[k, self._starts]
-                best = extended[landing].min(axis=1)
-                updated = np.minimum(current, np.where(best == UNREACHED, UNREACHED, best + 1))
-                changed |= not np.array_equal(updated, current)
-                pokes[k, self._starts] = updated
+                open_ = np.flatnonzero(pokes[k, self._starts] == UNREACHED)
+                if open_.size == 0:
+                    continue
+                best = extended[landing[open_]].min(axis=1)
+                reached = best != UNREACHED
+                changed |= bool(reached.any())
+                pokes[k, self._starts[open_[reached]]] = best[reached] + 1
             if not changed:
                 break
         self._pokes = np.where(pokes == UNREACHED, np.inf, pokes.astype(float))
