@@ -23,6 +23,7 @@ from poke_planner.planning.models.goal_distance import GoalDistanceField
 from poke_planner.planning.models.poke_dataset import PokeDataset
 from poke_planner.planning.models.strike_grid import RESOLUTION as STRIKE_CELL, StrikeGrid
 from poke_planner.planning.models.strike_speed_map import RADII
+from poke_planner.planning.models.table_grid import TableGrid
 
 RESOLUTION = 0.02  # m per cell
 YAWS = 16  # object yaw bins (22.5°): the state is (yaw bin, cell)
@@ -38,11 +39,8 @@ class PokesToGoMap:
                  dataset: PokeDataset, strikes: StrikeGrid, base: tuple[float, float, float],
                  d_extend: float, speed_margin: float) -> None:
         self._table = table
-        self._nx = max(1, round((table.x_max - table.x_min) / RESOLUTION))
-        self._ny = max(1, round((table.y_max - table.y_min) / RESOLUTION))
-        ix, iy = np.meshgrid(np.arange(self._nx), np.arange(self._ny), indexing='ij')
-        cx = table.x_min + RESOLUTION * (ix.ravel() + 0.5)
-        cy = table.y_min + RESOLUTION * (iy.ravel() + 0.5)
+        grid = TableGrid.over(table, RESOLUTION)
+        self._nx, self._ny, cx, cy = grid.nx, grid.ny, grid.x, grid.y
         cells = self._nx * self._ny
         in_goal = np.hypot(cx - goal.position[0], cy - goal.position[1]) <= goal.tolerance
         self._pokes = np.full((YAWS, cells), np.inf)
@@ -50,12 +48,13 @@ class PokesToGoMap:
         # Only cells the object may occupy and from which robot 1 may reach it start a poke.
         self._starts = np.flatnonzero(np.isfinite(field.distance(cx, cy))
                                       & (np.hypot(cx - base[0], cy - base[1]) <= REACH_WITH_OBJECT))
-        si, sj = ix.ravel()[self._starts, None], iy.ravel()[self._starts, None]
+        si, sj = grid.i[self._starts, None], grid.j[self._starts, None]
         sx0, sy0 = cx[self._starts], cy[self._starts]
         # Map cells are a whole number of strike cells: a point at offset o from a map cell's
         # centre lies in strike cell ratio * i + floor((RESOLUTION / 2 + o) / strike cell).
         ratio = round(RESOLUTION / STRIKE_CELL)
-        top = (1.0 - speed_margin) * dataset.rows[:, 1]
+        # A poke is usable where its speed is speed_margin below the limit.
+        needed = dataset.rows[:, 1] / (1.0 - speed_margin)
         # Per yaw bin: the state (yaw bin, cell) each poke from each start cell leads to
         # (-1: into the goal, -2: unusable).
         landings = []
@@ -65,7 +64,7 @@ class PokesToGoMap:
             striking_x, striking_y, direction = dataset.strikes(origin, d_extend)
             di = np.floor((RESOLUTION / 2.0 + striking_x) / STRIKE_CELL).astype(int)
             dj = np.floor((RESOLUTION / 2.0 + striking_y) / STRIKE_CELL).astype(int)
-            usable = top <= strikes.max_speed(ratio * si + di, ratio * sj + dj,
+            usable = needed <= strikes.max_speed(ratio * si + di, ratio * sj + dj,
                                               strikes.direction_bin(direction))
             starts, pokes = np.nonzero(usable)
             clear = field.slide_is_clear(sx0[starts], sy0[starts], moved[pokes, 0],

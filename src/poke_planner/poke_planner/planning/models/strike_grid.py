@@ -20,6 +20,7 @@ from poke_planner.planning.models.hand_clearance import (
     BEHIND, FOLLOW_THROUGH, HALF_WIDTH, HandClearance,
 )
 from poke_planner.planning.models.strike_speed_map import StrikeSpeedMap
+from poke_planner.planning.models.table_grid import TableGrid
 
 RESOLUTION = 0.005  # m per striking cell
 DIRECTIONS = 72  # strike direction bins (5 degrees)
@@ -31,11 +32,8 @@ class StrikeGrid:
     def __init__(self, table: Table, boxes: Sequence[Box], speed_map: StrikeSpeedMap,
                  d_extend: float) -> None:
         self.table = table
-        self.nx = max(1, round((table.x_max - table.x_min) / RESOLUTION))
-        self.ny = max(1, round((table.y_max - table.y_min) / RESOLUTION))
-        ix, iy = np.meshgrid(np.arange(self.nx), np.arange(self.ny), indexing='ij')
-        x = table.x_min + RESOLUTION * (ix.ravel() + 0.5)
-        y = table.y_min + RESOLUTION * (iy.ravel() + 0.5)
+        grid = TableGrid.over(table, RESOLUTION)
+        self.nx, self.ny, x, y = grid.nx, grid.ny, grid.x, grid.y
         # A point is at most half a cell diagonal from its cell's centre and a direction half a
         # bin from its bin's (a turn about the striking point): no point of the bar moves by
         # more than that, so the shrunk bar read from the grid lies inside the exact one.
