@@ -42,7 +42,7 @@ planner_node:
     max_extension_failures: 8
     # Processes that simulate each iteration's candidate pokes (each holds its own PyBullet
     # world; results come back in order, so plans are the same as with 1). 2 uses both cores
-    # while one plan runs: a median 1.3-1.6x faster planning in S1-S5 (README, Benchmarks).
+    # while one plan runs: 1.25-1.67x faster PokeRRT* planning in S1-S6 (README, Benchmarks).
     # 1, the default, simulates in the planner's own process: no worker start-up, and the
     # right choice where something else needs the second core (the multi-process benchmark).
     rollout_workers: 1
@@ -124,10 +124,9 @@ planner_node:
     star_goal_bias: 0.5
     # Longest time (s) spent after the first solution looking for plans with fewer pokes. The
     # refinement stops sooner once the plan has no more pokes than the pokes-to-go map
-    # predicts from the start (OMPL's cost threshold, in pokes); in S1-S4 and S6 the first
-    # plan usually has that many already. S5's map predicts 3 pokes, which the search never
-    # reaches, so S5 pays the whole refinement: 2.0 s keeps its median planning time under
-    # 10 s (8.9 s in 20 trials) while lowering its pokes (4.90; 4.95 with 1 s).
+    # predicts from the start (OMPL's cost threshold, in pokes), and after
+    # refine_time_fraction of the search's time to its first plan. 2.0 s caps it where the
+    # first plan took long (it once took S5 from 6 to 5 pokes 0.6 s in).
     refine_time_s: 2.0
     # The refinement also stops after this fraction of the time the search took to find its
     # first plan. 0.5: over S1-S6 (4 seeds) and 30 generated scenes the informed search's

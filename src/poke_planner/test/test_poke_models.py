@@ -12,7 +12,7 @@ from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.planning.models.goal_distance import GoalDistanceField
 from poke_planner.planning.models.poke_dataset import load_or_compute_speed_map, load_or_generate
 from poke_planner.planning.models.pokes_to_go import PokesToGoMap
-from poke_planner.planning.models.strike_grid import StrikeGrid
+from poke_planner.planning.models.strike_grid import RESOLUTION as STRIKE_CELL, StrikeGrid
 from poke_planner.planning.rollouts import Rollouts
 from poke_planner.planning.settings import PlannerSettings
 from poke_sim_bridge.propagator import SimPropagator
@@ -128,3 +128,26 @@ def test_pokes_to_go_is_zero_in_the_goal_and_needs_more_pokes_farther_away(s1, m
     assert math.ceil(gap(s1, start.x, start.y) / dataset.max_displacement) <= from_start <= 6
     assert pokes.pokes_to_go(0.3, -0.05, 0.0) >= from_start
     assert math.isinf(pokes.pokes_to_go(5.0, 0.0, 0.0))
+
+
+def test_strike_grid_reads_the_speed_map_and_a_wider_margin_only_removes_pokes(s1, models):
+    dataset, speed_map = models
+    strikes = StrikeGrid(s1.table, s1.static_boxes(), speed_map, SETTINGS.d_extend)
+    rng = np.random.default_rng(4)
+    x, y, yaw = rng.uniform(0.3, 0.8, 200), rng.uniform(-0.4, 0.4, 200), rng.uniform(-3, 3, 200)
+    i = np.floor((x - s1.table.x_min) / STRIKE_CELL).astype(int)
+    j = np.floor((y - s1.table.y_min) / STRIKE_CELL).astype(int)
+    gap_ = np.abs(strikes.max_speed(i, j, strikes.direction_bin(yaw))
+                  - speed_map.max_speed(x, y, yaw))
+    assert np.median(gap_) < 0.02  # the same limits, up to the grid's 5 mm and 5 degrees
+    field = GoalDistanceField(s1, s1.goal)
+    start = s1.object.start
+    cells = np.linspace(0.3, 0.7, 9)
+    counts = []
+    for margin in (0.0, 0.3):
+        pokes = PokesToGoMap(s1.table, s1.goal, field, dataset, strikes, s1.poking_robot.base,
+                             SETTINGS.d_extend, margin)
+        counts.append(np.array([pokes.pokes_to_go(cx, cy, start.yaw)
+                                for cx in cells for cy in cells - 0.2]))
+    # Keeping strikes further below the arm's limit leaves fewer pokes: never fewer to go.
+    assert (counts[1] >= counts[0]).all() and (counts[1] > counts[0]).any()
