@@ -6,10 +6,10 @@ on for up to `refine_time_fraction` of the time the search took to find it (at m
 start), returning the plan with the fewest pokes. What it adds:
 - Δq proposals: the random-poke data set predicts q'_new = q_near ⊕ Δq for each of its pokes
   (a poke's displacement in the object's frame barely depends on where the object rests:
-  3 mm median error on 10 cm pokes), the strike speed map says which of them the arm can make
-  at q_near, and the goal distance field which slides stay clear of obstacles. The best
-  `delta_q_proposals` predictions are re-simulated as edges; cone-filtered candidates (as in
-  PokeRRT) are the fall-back when none is valid.
+  3 mm median error on 10 cm pokes), the strike speed map and the hand clearance test say
+  which of them the arm can make at q_near, and the goal distance field which slides stay
+  clear of obstacles. The best `delta_q_proposals` predictions are re-simulated as edges;
+  cone-filtered candidates (as in PokeRRT) are the fall-back when none is valid.
 - choose-parent by poke count: for the goal sample, the node with the fewest pokes so far plus
   predicted pokes to go (one of its untried proposals, then the `PokesToGoMap` from where that
   lands): a best-first (A*-like) search whose successors are generated a few at a time, best

@@ -8,7 +8,9 @@ the number of workers. With one worker everything runs in this process (no pickl
 start-up cost), which is what the tests and the multi-process benchmark use.
 
 Workers are spawned (never forked: the planner node plans on a thread beside the ROS
-executor), and each builds the propagator of every scenario it is given once, at start-up.
+executor); each builds its two propagators (the scene's and the bare table's) once, at
+start-up, and ends itself once the planning process is gone (after a SIGKILL: measured gone
+within 5.5 s).
 """
 from __future__ import annotations
 
