@@ -15,7 +15,7 @@ SCENARIOS ?= s1,s2,s3,s4,s5,s6
 PLANNERS ?= pokerrt,pokerrt_star
 SCENARIO ?= s3
 
-.PHONY: venv build test scenes random-scenes clean bench-sim bench-planner demo bench-stack
+.PHONY: venv build test scenes random-scenes clean bench-sim bench-planner bench-rollouts demo bench-stack
 
 venv: $(DEPS_STAMP)
 
@@ -52,6 +52,11 @@ clean:
 
 bench-planner: build
 	$(RUN) python -m poke_planner.tools.planner_benchmark --trials $(TRIALS) --scenarios $(SCENARIOS) --planners $(PLANNERS)
+
+# One plan on 1 and on 2 rollout workers, seed by seed: SEEDS=5 per scenario unless given.
+SEEDS ?= 5
+bench-rollouts: build
+	$(RUN) python -m poke_planner.tools.rollout_benchmark --seeds $(SEEDS) --scenarios $(SCENARIOS) --planners $(PLANNERS)
 
 # One recorded goal on the whole stack; SCENARIO=s3 (four obstacles) unless given.
 demo: build

@@ -42,7 +42,7 @@ planner_node:
     max_extension_failures: 8
     # Processes that simulate each iteration's candidate pokes (each holds its own PyBullet
     # world; results come back in order, so plans are the same as with 1). 2 uses both cores
-    # while one plan runs: 1.25-1.67x faster PokeRRT* planning in S1-S6 (README, Benchmarks).
+    # while one plan runs: 1.1-1.7x faster PokeRRT* planning in S1-S6 (make bench-rollouts).
     # 1, the default, simulates in the planner's own process: no worker start-up, and the
     # right choice where something else needs the second core (the multi-process benchmark).
     rollout_workers: 1

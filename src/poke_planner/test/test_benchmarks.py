@@ -1,11 +1,12 @@
 """The planner benchmark's sweep: it survives a trial that raises and resumes from its CSV;
-the random-scenario generator is seeded and writes scenarios the loader accepts."""
+the random-scenario generator is seeded and writes scenarios the loader accepts; the rollout
+benchmark prints its table."""
 import csv
 
 import pytest
 
 from poke_interfaces_py.scenario_loader import load_scenario
-from poke_planner.tools import planner_benchmark, random_scenarios
+from poke_planner.tools import planner_benchmark, random_scenarios, rollout_benchmark
 
 pytestmark = pytest.mark.unit
 
@@ -85,3 +86,13 @@ def test_a_csv_with_other_columns_is_refused_not_mixed(tmp_path, capsys):
     with pytest.raises(SystemExit):
         planner_benchmark.main(['--planners', 'pokerrt', '--scenarios', 's1', '--csv', str(path)])
     assert 'start over with --fresh' in capsys.readouterr().err
+
+
+def test_rollout_benchmark_prints_one_row_per_planner_and_scenario(capsys):
+    assert rollout_benchmark.main(['--planners', 'pokerrt', '--scenarios', 's1', '--seeds', '1',
+                                   '--budget', '30']) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith('| planner | scenario |') and len(lines) == 3
+    cells = [cell.strip() for cell in lines[2].strip('|').split('|')]
+    assert cells[:2] == ['pokerrt', 's1'] and float(cells[4]) > 0.0
+    assert cells[5] == '1/1'  # PokeRRT is not cut short by time: the same plan on 2 workers
