@@ -80,8 +80,12 @@ class PokeRRT(Planner):
         settings, height = self.settings, self.scenario.object.half_height
         probes = [make_poke(point, normal, 1.0, settings.d_extend, height) for point, normal in
                   candidate_contacts(pose, target, self.scenario.object.size, settings, rng)]
-        probes = [probe for probe in probes if not self.hand_clearance.blocked(
-            *probe.striking_point, probe.direction_yaw)]
+        if probes:  # one vectorised hand test for the whole batch
+            blocked = self.hand_clearance.blocked(
+                [probe.striking_point[0] for probe in probes],
+                [probe.striking_point[1] for probe in probes],
+                [probe.direction_yaw for probe in probes])
+            probes = [probe for probe, hit in zip(probes, blocked) if not hit]
         actions = []
         for probe, limit in zip(probes, self.rollouts.max_speeds([(pose, p) for p in probes])):
             if isinstance(limit, Infeasibility):
