@@ -2,9 +2,9 @@
 # config/planner.yaml). Every parameter is read once at start-up and is read-only afterwards:
 # restart the node to change one. A bad value stops the node with an error naming it.
 # A number parameter also takes an integer (-p time_budget_s:=30 means 30.0).
-# The planner settings below are the defaults of poke_planner.planning.settings.PlannerSettings,
-# whose fields also carry each parameter's range (`ros2 param describe`); a test
-# keeps the two in step.
+# The planner settings below are the defaults of poke_planner.planning.settings.PlannerSettings
+# (but rollout_workers, see there), whose fields also carry each parameter's range
+# (`ros2 param describe`); a test keeps the two in step.
 planner_node:
   ros__parameters:
     # Scenario to plan in: 's1'..'s6' (config/s<N>.yaml, found through the installed share
@@ -43,9 +43,10 @@ planner_node:
     # Processes that simulate each iteration's candidate pokes (each holds its own PyBullet
     # world; results come back in order, so plans are the same as with 1). 2 uses both cores
     # while one plan runs: 1.1-1.7x faster PokeRRT* planning in S1-S6 (make bench-rollouts).
-    # 1, the default, simulates in the planner's own process: no worker start-up, and the
-    # right choice where something else needs the second core (the multi-process benchmark).
-    rollout_workers: 1
+    # The one departure from PlannerSettings' defaults: the library's default is 1 (simulate
+    # in the caller's process, no worker start-up), right where something else needs the
+    # second core, as in the tests and the multi-process benchmark.
+    rollout_workers: 2
 
     # --- candidate pokes (SPEC §6 steps 2-4) ----------------------------------------------
     # Contour points sampled per extension before filtering. 24: after the cone and corner
@@ -146,3 +147,10 @@ planner_node:
     # The whole stack under disturbance succeeded in S6 in 1 of 5 trials at 0.2 and 3 of 5
     # at 0.25: too few trials to tell apart, but worth watching (README, Benchmarks).
     rewire_radius_fraction: 0.2
+    # Weight (m/rad) of the yaw difference, taken modulo a half turn (a box turned by pi is
+    # the same box), in the rewiring distance: a node is pruned only by one that is close in
+    # position and in yaw. 0.1: the radius of about 2 cm then spans about 11 degrees. At 0
+    # (position alone, until this setting) PokeRRT* pruned the poses aligned with a divider's
+    # tunnel in favour of misaligned ones with fewer pokes, and never crossed in three
+    # generated scenes that PokeRRT solves (README, Benchmarks).
+    rewire_yaw_weight: 0.1

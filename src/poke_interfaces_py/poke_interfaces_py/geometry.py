@@ -119,7 +119,9 @@ def distance(a: PlanarPose, b: PlanarPose, yaw_weight: float) -> float:
 
 
 def distances_to(xs: np.ndarray, ys: np.ndarray, yaws: np.ndarray, target: PlanarPose,
-                 yaw_weight: float) -> np.ndarray:
-    """Vectorised `distance` from many poses to `target` (for nearest-neighbour queries)."""
-    dyaw = (yaws - target.yaw + math.pi) % (2.0 * math.pi) - math.pi
+                 yaw_weight: float, yaw_period: float = 2.0 * math.pi) -> np.ndarray:
+    """Vectorised `distance` from many poses to `target` (for nearest-neighbour queries). With
+    `yaw_period` pi, yaws half a turn apart count as the same (a box looks, and is struck,
+    the same when turned by pi)."""
+    dyaw = (yaws - target.yaw + yaw_period / 2.0) % yaw_period - yaw_period / 2.0
     return np.sqrt((xs - target.x) ** 2 + (ys - target.y) ** 2 + (yaw_weight * dyaw) ** 2)

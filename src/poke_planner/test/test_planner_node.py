@@ -324,9 +324,14 @@ def test_bad_parameters_stop_the_node_with_a_clear_error(tmp_path: Path,
             assert 'Traceback' not in log, log
 
 
+NODE_DEPLOYMENT = {'rollout_workers': 2}
+"""Where planner.yaml departs from the library's defaults on purpose: the node owns the
+machine's cores, a library caller (tests, the multi-process benchmark) may not."""
+
+
 def test_planner_yaml_sets_every_parameter_to_its_default() -> None:
     parameters = yaml.safe_load(PARAMS_FILE.read_text())['planner_node']['ros__parameters']
-    defaults = parameter_defaults()
+    defaults = parameter_defaults() | NODE_DEPLOYMENT
     assert parameters == defaults
     assert {name: type(v) for name, v in parameters.items()} == {
         name: type(v) for name, v in defaults.items()}

@@ -9,6 +9,7 @@ from poke_interfaces_py.geometry import distance, make_poke
 from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.planning.actions import candidate_contacts, in_cone, sample_speeds
 from poke_planner.planning import make_planner
+from poke_planner.planning.pokerrt_star import PokeRRTStar
 from poke_planner.planning.problem import PlanningProblem, Termination
 from poke_planner.planning.sampling import ConfigurationSampler
 from poke_planner.planning.settings import PlannerSettings
@@ -115,6 +116,20 @@ def test_path_extraction_picks_the_goal_node_with_fewest_pokes():
     shortcut = tree.add(PlanarPose(0.3, 0.01, 0.0), 1, None)
     assert fewest_pokes(tree, [chain, shortcut]) == shortcut
     assert tree.path_to(shortcut) == [0, 1, shortcut]
+
+
+def test_rewiring_prunes_a_pose_with_more_pokes_only_if_it_is_also_close_in_yaw():
+    # Three poses 1 cm from a new node that needs fewer pokes: one turned by 90 degrees, one
+    # by 180 (the same box), one by 2 degrees. A 2 cm radius with 0.1 m/rad of yaw.
+    for yaw_weight, pruned in ((0.1, [False, True, True]), (0.0, [True, True, True])):
+        tree = PokeTree(PlanarPose(0.0, 0.0, 0.0), yaw_weight=0.2)
+        chain = tree.add(PlanarPose(0.2, 0.0, 0.0), 0, None)
+        turned = [tree.add(PlanarPose(0.31, 0.0, yaw), chain, None)
+                  for yaw in (math.pi / 2, math.pi, math.radians(2))]
+        new = tree.add(PlanarPose(0.3, 0.0, 0.0), 0, None)
+        assert PokeRRTStar.rewire(tree, new, radius=0.02, yaw_weight=yaw_weight)
+        assert list(~tree.active[turned]) == pruned, yaw_weight
+        assert tree.active[new]
 
 
 @pytest.fixture(scope='module')

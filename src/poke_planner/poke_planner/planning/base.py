@@ -47,8 +47,9 @@ class Planner(abc.ABC):
         return self.settings.arm_reach + math.hypot(size[0], size[1]) / 2.0
 
     def prepare(self) -> None:
-        """Build now what requests would otherwise build on first use (models), so that the
-        first request is as quick as the others. Nothing, unless a planner has models."""
+        """Build now what requests would otherwise build on first use (rollout workers,
+        models), so that the first request is as quick as the others."""
+        self.rollouts.wait_ready()
 
     def close(self) -> None:
         """Release the planner's propagators (and rollout workers)."""

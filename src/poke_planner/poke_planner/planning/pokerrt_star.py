@@ -119,8 +119,10 @@ class PokeRRTStar(PokeRRT):
 
     def prepare(self) -> None:
         """Load (or, on a cold cache, simulate) the data set and the strike speed map, and
-        tabulate the strike grid: everything but the goal's own maps."""
+        tabulate the strike grid (everything but the goal's own maps); start the rollout
+        workers."""
         self._dataset, self._strike_grid = self.dataset, self.strike_grid
+        super().prepare()
 
     def goal_maps(self, goal: GoalRegion) -> tuple[GoalDistanceField, PokesToGoMap]:
         """The distance field and pokes-to-go map of `goal`, kept while requests ask for the
@@ -237,7 +239,7 @@ class PokeRRTStar(PokeRRT):
         """Rewire around node `new`; False if it is dominated and was deactivated (a node in
         the goal region is always kept)."""
         radius = self.settings.rewire_radius_fraction * self.dataset.mean_displacement
-        return (self.rewire(search.tree, new, radius)
+        return (self.rewire(search.tree, new, radius, self.settings.rewire_yaw_weight)
                 or search.problem.goal.contains(search.tree.nodes[new].pose))
 
     def choose_parent(self, search: _Search, target: PlanarPose, is_goal: bool) -> int | None:
@@ -305,11 +307,13 @@ class PokeRRTStar(PokeRRT):
         return actions
 
     @staticmethod
-    def rewire(tree: PokeTree, new: int, radius: float) -> bool:
+    def rewire(tree: PokeTree, new: int, radius: float, yaw_weight: float) -> bool:
         """Deactivate the nodes within `radius` of node `new` that need more pokes than it;
-        if one of them needs no more pokes, deactivate `new` instead. False if `new` lost."""
+        if one of them needs no more pokes, deactivate `new` instead. False if `new` lost.
+        Distance counts yaw (`yaw_weight`, modulo a half turn): a box at the same place but
+        turned is not the same state, since its faces decide where it can be struck to."""
         node = tree.nodes[new]
-        close = tree.distances(node.pose, position_only=True) <= radius
+        close = tree.box_distances(node.pose, yaw_weight) <= radius
         close[new] = False
         pokes = tree.poke_counts()
         active = tree.active[:len(tree)]

@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 
 from poke_interfaces_py.domain import PlanarPose, PokeAction
 from poke_interfaces_py.outcome import Infeasibility, PokeOutcome
@@ -35,6 +36,9 @@ _worker_models: list[Propagator] = []  # in a worker process: the scene's, the b
 
 
 def _start_worker(propagators: PropagatorFactory, scenarios: Sequence[Scenario]) -> None:
+    # Ctrl-C reaches the whole process group: the planning process decides what it means
+    # and shuts the pool down; a worker interrupted mid-poke would only print a traceback.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     _worker_models.extend(propagators(scenario) for scenario in scenarios)
     threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True).start()
 
@@ -67,11 +71,19 @@ class Rollouts:
         self._propagators, self._scenarios = propagators, (scenario, scenario.bare())
         self._local: dict[int, Propagator] = {}  # built on first use
         self._pool: ProcessPoolExecutor | None = None
+        self._starting: list[Future] = []
         if workers > 1:
             self._pool = ProcessPoolExecutor(workers, multiprocessing.get_context('spawn'),
                                              _start_worker, (propagators, self._scenarios))
-            for _ in range(workers):  # start every worker now, in the background
-                self._pool.submit(_max_speeds, 0, ())
+            # start every worker now, in the background
+            self._starting = [self._pool.submit(_max_speeds, 0, ()) for _ in range(workers)]
+
+    def wait_ready(self) -> None:
+        """Return once every worker holds its worlds (at once with one worker), so that the
+        first batch does not pay for their start-up."""
+        for future in self._starting:
+            future.result()
+        self._starting = []
 
     def max_speeds(self, pairs: Sequence[Pair], bare: bool = False) -> list[float | Infeasibility]:
         """The fastest feasible strike speed of each poke, or why it has none."""

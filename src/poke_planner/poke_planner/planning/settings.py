@@ -136,6 +136,11 @@ class PlannerSettings:
         0.2,
         'PokeRRT* only: rewiring radius as a fraction of the mean random-poke displacement',
         0.0, 10.0)
+    rewire_yaw_weight: float = setting(
+        0.1,
+        'PokeRRT* only: weight of the yaw difference (modulo a half turn) in the rewiring '
+        'distance (m/rad); 0 prunes by position alone',
+        0.0, 10.0)
 
     def __post_init__(self) -> None:
         check_settings(self)

@@ -1,6 +1,7 @@
 """The planning graph: a tree of resting poses joined by pokes, with nearest-neighbour queries."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,6 +65,12 @@ class PokeTree:
         xyz = self._xyz[:len(self.nodes)]
         weight = 0.0 if position_only else self.yaw_weight
         return distances_to(xyz[:, 0], xyz[:, 1], xyz[:, 2], target, weight)
+
+    def box_distances(self, target: PlanarPose, yaw_weight: float) -> np.ndarray:
+        """Distance from every node to `target` with yaw weighted by `yaw_weight` and taken
+        modulo a half turn: the object is a box, the same shape turned by pi."""
+        xyz = self._xyz[:len(self.nodes)]
+        return distances_to(xyz[:, 0], xyz[:, 1], xyz[:, 2], target, yaw_weight, math.pi)
 
     def nearest(self, target: PlanarPose, position_only: bool = False,
                 towards_goal: bool = False) -> int | None:
