@@ -62,8 +62,13 @@ bench-rollouts: build
 demo: build
 	$(RUN) python -m poke_planner.tools.demo --scenario $(SCENARIO)
 
-# The whole stack, disturbance on, TRIALS goals per scenario (5 unless given on the command
-# line or in the environment; the 20 above is bench-planner's default).
+# The whole stack under the full disturbance model, TRIALS goals per scenario (5 unless given
+# on the command line or in the environment; the 20 above is bench-planner's default), for
+# the robust closed loop and the nominal one on the same draws. CONFIGURATIONS=robust,nominal
+# and DISTURBANCE=full (or basic) unless given.
+CONFIGURATIONS ?= robust,nominal
+DISTURBANCE ?= full
 bench-stack: TRIALS := $(if $(filter file,$(origin TRIALS)),5,$(TRIALS))
 bench-stack: build
-	$(RUN) python -m poke_planner.tools.stack_benchmark --trials $(TRIALS) --scenarios $(SCENARIOS)
+	$(RUN) python -m poke_planner.tools.stack_benchmark --trials $(TRIALS) --scenarios $(SCENARIOS) \
+		--configurations $(CONFIGURATIONS) --disturbance $(DISTURBANCE)

@@ -39,3 +39,38 @@ executor_node:
     # Used only if a DONE strike status reports no resting pose: the observed pose is then
     # the first /poke/object_pose received this long after DONE (tracker latency).
     rest_wait_s: 0.2
+
+    # --- the object model (SPEC §5: object_friction, object_mass) ---------------------------
+    # The planner node whose `scenario` parameter the executor reads (to simulate executed
+    # pokes) and whose object_friction and object_mass it sets before every plan request.
+    planner_node: planner_node
+    # Learn the object's friction and mass from every executed poke (re-simulated under a
+    # grid of candidates, see poke_planner.execution.object_estimate) and plan every replan
+    # with the estimate. Each goal starts from the prior: the executor cannot tell whether
+    # the object was swapped between goals. The estimate and its spread are in the status
+    # (friction_estimate, mass_estimate, *_std). false: the planner keeps the nominal object.
+    estimate_object: true
+    # The planner gets the estimate rounded to multiples of this fraction of nominal (2.5 %):
+    # PokeRRT* builds a data set per object (2-3 s, cached), so a lattice of values is
+    # reused from replan to replan and goal to goal instead of rebuilt for every change.
+    model_step: 0.025
+    estimation:
+      # Candidate frictions: nominal x [0.4, 1.6] in 25 steps (5 %), wide enough for the
+      # sim bridge's disturbance at 30 % sigma (draws within 2 sigma); at [0.6, 1.4] an object
+      # 46 % more slippery was estimated at the bound and slid out of reach. Masses: x [0.6,
+      # 1.4] in 3 steps (a slide barely depends on the mass: the arm strikes at a set speed).
+      friction_span: 0.6
+      friction_steps: 25
+      mass_span: 0.4
+      mass_steps: 3
+      # Prior: nominal +- 30 %, twice the sim bridge's default disturbance: a lab rarely knows
+      # a friction better. At 15 % a box 25 % more slippery was still 8 % off after two S1
+      # pokes (the prior held it back); at 30 %, within 5 %.
+      prior_sigma: 0.3
+      # How far an observed resting pose may lie from the simulated one: tracker noise at
+      # both ends of the poke (2 mm, 0.01 rad each with the disturbance on) and the
+      # simulator's scatter for a start known only that well. 1 cm, 0.08 rad: at 6 mm and
+      # 0.05 rad the posterior collapsed onto one candidate (standard deviation 0) that was
+      # 7 % off after three S1 pokes under tracker noise.
+      position_sigma_m: 0.01
+      yaw_sigma_rad: 0.08

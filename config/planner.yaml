@@ -1,10 +1,13 @@
 # Parameters of planner_node (ros2 run poke_planner planner_node --ros-args --params-file
-# config/planner.yaml). Every parameter is read once at start-up and is read-only afterwards:
-# restart the node to change one. A bad value stops the node with an error naming it.
-# A number parameter also takes an integer (-p time_budget_s:=30 means 30.0).
+# config/planner.yaml). Every parameter here is read once at start-up and is read-only
+# afterwards: restart the node to change one. A bad value stops the node with an error naming
+# it. A number parameter also takes an integer (-p time_budget_s:=30 means 30.0).
 # The planner settings below are the defaults of poke_planner.planning.settings.PlannerSettings
-# (but rollout_workers, see there), whose fields also carry each parameter's range
-# (`ros2 param describe`); a test keeps the two in step.
+# (but rollout_workers and robust_samples, see there), whose fields also carry each
+# parameter's range (`ros2 param describe`); a test keeps the two in step.
+# Not here: object_friction, object_mass, object_friction_std and object_mass_std, the object
+# the planner plans for. They default to the scenario's object (the spreads to 15 % of it)
+# and may be set at run time (`ros2 param set`), as executor_node does (README, ROS API).
 planner_node:
   ros__parameters:
     # Scenario to plan in: 's1'..'s6' (config/s<N>.yaml, found through the installed share
@@ -42,10 +45,12 @@ planner_node:
     max_extension_failures: 8
     # Processes that simulate each iteration's candidate pokes (each holds its own PyBullet
     # world; results come back in order, so plans are the same as with 1). 2 uses both cores
-    # while one plan runs: 1.1-1.7x faster PokeRRT* planning in S1-S6 (make bench-rollouts).
-    # The one departure from PlannerSettings' defaults: the library's default is 1 (simulate
-    # in the caller's process, no worker start-up), right where something else needs the
-    # second core, as in the tests and the multi-process benchmark.
+    # while one plan runs: 1.1-1.7x faster PokeRRT* planning in S1-S6 (make bench-rollouts);
+    # with it, make bench-planner (one trial at a time) gave PokeRRT* medians of 0.31-0.69 s
+    # in S1-S6 and 1.25 s on 50 generated scenes. A departure from PlannerSettings' defaults:
+    # the library's default is 1 (simulate in the caller's process, no worker start-up),
+    # right where something else needs the second core, as in the tests and the
+    # multi-process benchmark.
     rollout_workers: 2
 
     # --- candidate pokes (SPEC §6 steps 2-4) ----------------------------------------------
@@ -99,6 +104,19 @@ planner_node:
     # to the same node gives the same plan; change it to get another plan.
     seed: 0
 
+    # --- robustness to the object model (the executor's estimate and its spread) -----------
+    # Object samples (friction, mass) drawn from object_friction_std and object_mass_std
+    # around object_friction and object_mass (run-time parameters, set by the executor to its
+    # estimate) under which a plan's last poke must land in the goal region, and a poke that
+    # leaves the object near the edge of robot 1's reach must keep it within reach (or in
+    # the goal): the plan holds for the object as it may really be. 0 plans for the nominal
+    # object only (the library's default, and the planner benchmark's: its plans are replayed
+    # in the nominal world). 8: a departure from PlannerSettings' default, the node faces a
+    # real object (README, Benchmarks, for what it costs).
+    robust_samples: 8
+    # Fraction of the samples in which the last poke must land in the goal region.
+    robust_fraction: 0.9
+
     # --- PokeRRT* only ---------------------------------------------------------------------
     # Random pokes simulated for the displacement data set (rewiring radius and delta-q
     # proposals), each struck across robot 1's reach on an empty table so that every speed of
@@ -148,9 +166,10 @@ planner_node:
     # at 0.25: too few trials to tell apart, but worth watching (README, Benchmarks).
     rewire_radius_fraction: 0.2
     # Weight (m/rad) of the yaw difference, taken modulo a half turn (a box turned by pi is
-    # the same box), in the rewiring distance: a node is pruned only by one that is close in
-    # position and in yaw. 0.1: the radius of about 2 cm then spans about 11 degrees. At 0
-    # (position alone, until this setting) PokeRRT* pruned the poses aligned with a divider's
-    # tunnel in favour of misaligned ones with fewer pokes, and never crossed in three
-    # generated scenes that PokeRRT solves (README, Benchmarks).
-    rewire_yaw_weight: 0.1
+    # the same box), in the rewiring distance; 0 prunes by position alone. Measured back to
+    # back (make bench-planner, 20 trials per S-cell, random:50 seed 0, 60 s, 2 rollout
+    # workers): at 0.1 (a 2 cm radius then spans about 11 degrees) PokeRRT* crossed the
+    # dividers of random0-030 and 045, which it never crossed at 0, but lost 013 and 018
+    # (44/50 either way, median 1.29 s against 1.25 s), and S6 went from 0.69 s and 4.05
+    # pokes to 0.97 s and 5.00 pokes. No gain on the tables nobody tuned for: 0 stays.
+    rewire_yaw_weight: 0.0

@@ -21,3 +21,7 @@ sim_bridge_node:
       mass_sigma: 0.15       # relative standard deviation
       pose_noise_m: 0.002    # standard deviation of tracked x and y (m)
       pose_noise_rad: 0.01   # standard deviation of tracked yaw (rad)
+      # A known offset of the object from the scenario: friction and mass are nominal x these
+      # before any draw, also with the disturbance off (0.75: a table 25 % more slippery).
+      friction_scale: 1.0
+      mass_scale: 1.0

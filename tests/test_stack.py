@@ -21,13 +21,14 @@ from poke_interfaces_py.conversions import (
     diagnostic_to_status, float_value, int_value, path_to_poses, poke_sequence_to_actions,
     pose_stamped_to_planar_pose, stamp_to_ns,
 )
-from poke_interfaces_py.domain import ExecutorState, PlanarPose, Status
+from poke_interfaces_py.domain import ExecutorState, FailureCause, PlanarPose, Status
 from poke_interfaces_py.names import (
     EXECUTOR_STATUS_KEYS, EXECUTOR_STATUS_TOPIC, GOAL_TOPIC, OBJECT_POSE_TOPIC,
     PLANNER_PATH_TOPIC, PLANNER_POKE_SEQUENCE_TOPIC,
 )
 from poke_interfaces_py.reasons import GOAL_CANCELED as CANCELED_REASON
 from poke_interfaces_py.reasons import GOAL_PREEMPTED as PREEMPTED_REASON
+from poke_planner.execution.object_estimate import EstimatorSettings
 from poke_planner.nodes.executor_node import ExecutorParameters
 from poke_planner.recording.bag_writer import TYPESTORE
 from poke_planner.tools.launcher import NodeSpec, Stack, wait_for
@@ -182,12 +183,46 @@ def test_a_disturbed_run_replans_and_still_succeeds(start_stack):
     assert harness.wait_for_state(ExecutorState.REPLANNING, 0.0)
 
 
+def test_the_executor_learns_a_slipperier_object_within_two_pokes(start_stack):
+    """The sim bridge's object slides on 25 % less friction than the scenario says (no tracker
+    noise): the executor's estimate, in its status from the goal's start, gets close to the
+    real friction in two pokes, and the goal is reached."""
+    harness = start_stack(sim={'disturbance.friction_scale': 0.75})
+    status = run_scenario_goal(harness)
+    assert_succeeded(harness, status, harness.scenario.goal.tolerance)
+    nominal = harness.scenario.object.friction
+    real = 0.75 * nominal
+    estimates = {int_value(s, 'pokes_executed'): float_value(s, 'friction_estimate')
+                 for s in harness.statuses[harness.goal_mark:]}
+    assert estimates[0] == pytest.approx(nominal, rel=0.01)
+    assert abs(estimates[1] - real) < abs(nominal - real), estimates
+    assert abs(estimates[2] / real - 1.0) <= 0.1, estimates
+    assert float_value(status, 'friction_estimate_std') < 0.1 * nominal
+
+
+def test_an_object_beyond_reach_fails_at_once_saying_where_it_is(start_stack, tmp_path):
+    scenario = yaml.safe_load((CONFIG_DIR / 's1.yaml').read_text())
+    scenario['object']['start'] = [1.25, 0.30, 0.0]
+    path = tmp_path / 'beyond_reach.yaml'
+    path.write_text(yaml.safe_dump(scenario))
+    harness = start_stack(scenario=str(path))
+    harness.publish_scenario_goal()
+    status = harness.wait_for_terminal_status(PLANNING_TIMEOUT_S)
+    assert status.message == ExecutorState.FAILED.value
+    reason = status.values['reason']
+    assert "out of robot 1's reach" in reason and '(1.250, 0.300' in reason, reason
+    assert status.values['failure'] == FailureCause.OUT_OF_REACH.value
+    assert int_value(status, 'pokes_executed') == 0 and int_value(status, 'replans') == 0
+    assert float_value(status, 'planning_time_s') < 5.0
+
+
 # --- configuration ------------------------------------------------------------------------
 
 def test_the_config_file_documents_the_node_defaults():
     config = yaml.safe_load((CONFIG_DIR / 'executor.yaml').read_text())
     documented = config['executor_node']['ros__parameters']
-    assert documented == {f.name: f.default for f in fields(ExecutorParameters)}
+    assert documented == {**{f.name: f.default for f in fields(ExecutorParameters)},
+                          'estimation': {f.name: f.default for f in fields(EstimatorSettings)}}
 
 
 def test_an_invalid_parameter_stops_the_node_with_its_name(tmp_path):

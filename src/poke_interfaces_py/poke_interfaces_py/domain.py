@@ -124,6 +124,20 @@ class ExecutorState(str, enum.Enum):
         return self in (ExecutorState.SUCCEEDED, ExecutorState.FAILED, ExecutorState.CANCELED)
 
 
+class FailureCause(str, enum.Enum):
+    """Why a goal ended FAILED (`failure` on /poke_executor/status), for code and benchmarks
+    to count by; the status's `reason` says it in words."""
+
+    OUT_OF_REACH = 'OUT_OF_REACH'  # the object rests where no poke of robot 1 can move it
+    NO_PLAN = 'NO_PLAN'  # the planner found no plan (or refused the request)
+    STRIKE = 'STRIKE'  # the arm driver failed a strike (arm collision, object off the table)
+    REPLAN_LIMIT = 'REPLAN_LIMIT'  # more replans were needed than max_replans allows
+    TIMEOUT = 'TIMEOUT'  # the goal, a plan or a strike took longer than allowed
+    DRIVER = 'DRIVER'  # the arm driver went silent
+    INVALID_GOAL = 'INVALID_GOAL'  # the goal message broke the contract
+    INTERNAL = 'INTERNAL'  # anything else: an unusable message, a missing parameter, a bug
+
+
 class StrikeState(str, enum.Enum):
     """Progress of one strike on the executor <-> arm seam (see `strike_interface`)."""
 

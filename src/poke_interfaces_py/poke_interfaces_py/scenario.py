@@ -163,6 +163,12 @@ class Scenario:
         """Robot 1, the one that pokes."""
         return self.robots[0]
 
+    def with_object_dynamics(self, friction: float, mass: float) -> Scenario:
+        """The same scenario with the object's friction and mass replaced: the object as
+        estimated, or as a disturbed run draws it."""
+        return dataclasses.replace(self, object=dataclasses.replace(
+            self.object, friction=friction, mass=mass))
+
     def bare(self) -> Scenario:
         """The same table, robots and object without obstacles or divider (where the poke
         models are built: they describe the object and the arm, not the scene)."""

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from poke_interfaces_py.domain import ExecutorState, PlanarPose, PokeAction, PokePlan
+from poke_interfaces_py.domain import ExecutorState, FailureCause, PlanarPose, PokeAction, PokePlan
 from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.geometry import reanchor
 from poke_planner.execution.goal_run import GoalRun
@@ -110,6 +110,7 @@ def test_the_replan_limit_fails_the_run():
     run.plan_ready(PLAN, now=4.0)
     assert run.poke_done(near(MIDDLE, dx=0.2), now=5.0) is ExecutorState.FAILED
     assert run.replans == 1 and 'limit of 1 replans' in run.reason
+    assert run.report(now=5.0).failure == FailureCause.REPLAN_LIMIT.value
 
 
 def test_finish_ends_a_run_once_and_only_as_failed_or_canceled():
@@ -119,6 +120,10 @@ def test_finish_ends_a_run_once_and_only_as_failed_or_canceled():
     assert run.finish(ExecutorState.FAILED, 'later', now=4.0) is ExecutorState.CANCELED
     assert run.reason == 'preempted by a new goal'
     assert run.report(now=5.0).execution_time_s == pytest.approx(1.0)
+    assert run.report(now=5.0).failure == ''
+    failed = executing()
+    failed.finish(ExecutorState.FAILED, 'the planner found no plan', 3.0, FailureCause.NO_PLAN)
+    assert failed.report(now=3.0).failure == 'NO_PLAN'
     with pytest.raises(ValueError):
         executing().finish(ExecutorState.SUCCEEDED, 'no', now=3.0)
 

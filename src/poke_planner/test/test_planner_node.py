@@ -19,10 +19,14 @@ import yaml
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Quaternion
 from nav_msgs.srv import GetPlan
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 from visualization_msgs.msg import Marker
 
 from poke_interfaces_py.conversions import (
-    int_value, path_to_poses, planar_pose_to_pose_stamped, poke_sequence_to_actions, stamp_to_ns,
+    float_value, int_value, path_to_poses, planar_pose_to_pose_stamped, poke_sequence_to_actions,
+    stamp_to_ns,
 )
 from poke_interfaces_py.domain import PlanarPose, PlanResult, Status
 from poke_interfaces_py.names import OBJECT_POSE_TOPIC, PLANNER_STATUS_KEYS, WORLD_FRAME
@@ -324,7 +328,37 @@ def test_bad_parameters_stop_the_node_with_a_clear_error(tmp_path: Path,
             assert 'Traceback' not in log, log
 
 
-NODE_DEPLOYMENT = {'rollout_workers': 2}
+def test_the_object_model_is_set_at_run_time_and_a_bad_value_refused(
+        planner: PlannerHarness) -> None:
+    parameters = AsyncParameterClient(planner.node, PLANNER)
+    assert planner.spin_until(parameters.services_are_ready, TOPIC_TIMEOUT_S)
+
+    def set_parameters(**values: Any) -> list[SetParametersResult]:
+        future = parameters.set_parameters([Parameter(n, value=v) for n, v in values.items()])
+        assert planner.spin_until(future.done, TOPIC_TIMEOUT_S), 'no answer to set_parameters'
+        return future.result().results
+
+    nominal = SCENARIO.object
+    _, status = planner.call(plan_request())
+    assert float_value(status, 'object_friction') == pytest.approx(nominal.friction)
+    assert float_value(status, 'object_mass') == pytest.approx(nominal.mass)
+    try:
+        (negative,), (read_only,) = set_parameters(object_friction=-0.2), set_parameters(seed=3)
+        assert not negative.successful and '-0.2' in negative.reason
+        assert not read_only.successful
+        assert all(r.successful for r in set_parameters(object_friction=0.75 * nominal.friction,
+                                                        object_mass=1.2 * nominal.mass))
+        _, status = planner.call(plan_request())
+        assert_result(status, PlanResult.SUCCESS)
+        assert float_value(status, 'object_friction') == pytest.approx(0.75 * nominal.friction)
+        assert float_value(status, 'object_mass') == pytest.approx(1.2 * nominal.mass)
+        assert 'planning for an object of friction' in planner.log()
+    finally:  # the other tests of this module plan for the nominal object
+        assert all(r.successful for r in set_parameters(object_friction=nominal.friction,
+                                                        object_mass=nominal.mass))
+
+
+NODE_DEPLOYMENT = {'rollout_workers': 2, 'robust_samples': 8}
 """Where planner.yaml departs from the library's defaults on purpose: the node owns the
 machine's cores, a library caller (tests, the multi-process benchmark) may not."""
 

@@ -167,6 +167,7 @@ def test_seeded_runs_repeat_exactly(s1_planner):
 @pytest.mark.parametrize('start, reason', [
     (PlanarPose(2.0, 0.0, 0.0), 'not fully on the table'),
     (PlanarPose(float('nan'), 0.0, 0.0), 'NaN'),
+    (PlanarPose(1.25, 0.30, 0.0), "the object at (1.250, 0.300) is out of robot 1's reach"),
 ])
 def test_invalid_starts_are_refused_with_a_reason(s1_planner, start, reason):
     problem = PlanningProblem(s1_planner.scenario, start, s1_planner.scenario.goal)

@@ -5,7 +5,10 @@ object's pose as published. On real hardware the friction and mass differ from t
 nominal values and the tracker is noisy. With the disturbance enabled the sim bridge draws
 the object's friction and mass once per run around their nominal values and adds noise to
 every tracked pose, so executed pokes land away from the prediction and the executor has to
-cope, as it would on a real table. The same seed gives the same draws.
+cope, as it would on a real table. The same seed gives the same draws. Two more departures,
+off unless asked for: a friction that varies over the table (`FrictionField`: the friction
+of a poke is the run's times the field's factor where the object rests when it is struck),
+and tracker latency (poses published `pose_latency_s` after they were measured).
 
 Every draw is a normal distribution truncated to ±TRUNCATION standard deviations (tracker
 noise does not produce outliers here), and friction and mass never drop below MIN_SCALE
@@ -14,7 +17,7 @@ times their nominal value, so both stay positive whatever the sigma.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -27,6 +30,9 @@ TRUNCATION = 2.0
 
 MIN_SCALE = 0.1
 """Smallest factor a drawn friction or mass may be of its nominal value."""
+
+FIELD_WAVES = 8
+"""Plane waves summed into a friction field."""
 
 
 @dataclass(frozen=True)
@@ -47,6 +53,21 @@ class DisturbanceSettings:
     pose_noise_m: float = setting(
         0.002, 'standard deviation of tracked x and y (m)', 0.0, 0.05)
     pose_noise_rad: float = setting(0.01, 'standard deviation of tracked yaw (rad)', 0.0, 0.5)
+    friction_field: float = setting(
+        0.0, 'relative amplitude of a friction that varies over the table (0.1: +-10 %), a '
+        'seeded smooth field (enabled only)', 0.0, 0.9)
+    friction_field_length_m: float = setting(
+        0.2, 'distance (m) over which the friction field goes from its low to its high',
+        0.01, 10.0)
+    pose_latency_s: float = setting(
+        0.0, 'tracker latency: each object pose is published this long (s) after it was '
+        'measured (enabled only)', 0.0, 2.0)
+    friction_scale: float = setting(
+        1.0, 'the object friction is nominal x this before any draw (applies also when the '
+        'disturbance is not enabled)', 0.1, 10.0)
+    mass_scale: float = setting(
+        1.0, 'the object mass is nominal x this before any draw (applies also when the '
+        'disturbance is not enabled)', 0.1, 10.0)
 
     def __post_init__(self) -> None:
         check_settings(self)
@@ -64,13 +85,15 @@ def generators(settings: DisturbanceSettings) -> tuple[np.random.Generator, np.r
 
 def perturbed_scenario(scenario: Scenario, settings: DisturbanceSettings,
                        rng: np.random.Generator) -> Scenario:
-    """`scenario` with its object's friction and mass drawn around nominal (as is if disabled)."""
-    if not settings.enabled:
-        return scenario
+    """`scenario` with its object's friction and mass scaled by the fixed factors, then drawn
+    around that (no draw if disabled)."""
     nominal = scenario.object
-    friction = nominal.friction * _scale(rng, settings.friction_sigma)
-    mass = nominal.mass * _scale(rng, settings.mass_sigma)
-    return replace(scenario, object=replace(nominal, friction=friction, mass=mass))
+    friction = nominal.friction * settings.friction_scale
+    mass = nominal.mass * settings.mass_scale
+    if settings.enabled:
+        friction *= _scale(rng, settings.friction_sigma)
+        mass *= _scale(rng, settings.mass_sigma)
+    return scenario.with_object_dynamics(friction, mass)
 
 
 def noisy_pose(pose: PlanarPose, settings: DisturbanceSettings,
@@ -81,6 +104,43 @@ def noisy_pose(pose: PlanarPose, settings: DisturbanceSettings,
     dx, dy = (_truncated_normal(rng, 0.0, settings.pose_noise_m) for _ in range(2))
     dyaw = _truncated_normal(rng, 0.0, settings.pose_noise_rad)
     return PlanarPose(pose.x + dx, pose.y + dy, wrap_angle(pose.yaw + dyaw))
+
+
+class FrictionField:
+    """A seeded smooth factor around 1 over the table: the friction a poke meets where the
+    object rests, so that one table has slipperier and stickier patches.
+
+    A sum of FIELD_WAVES plane waves of half-wavelength `length_m` in random directions and
+    phases, scaled to unit spread and clipped to +-1, times `amplitude`.
+    """
+
+    def __init__(self, amplitude: float, length_m: float, rng: np.random.Generator) -> None:
+        self.amplitude = amplitude
+        directions = rng.uniform(0.0, 2.0 * math.pi, FIELD_WAVES)
+        wavenumber = math.pi / length_m
+        self._kx, self._ky = wavenumber * np.cos(directions), wavenumber * np.sin(directions)
+        self._phases = rng.uniform(0.0, 2.0 * math.pi, FIELD_WAVES)
+
+    def factor(self, x: float, y: float) -> float:
+        waves = np.cos(self._kx * x + self._ky * y + self._phases)
+        unit = float(np.clip(math.sqrt(2.0 / FIELD_WAVES) * waves.sum(), -1.0, 1.0))
+        return 1.0 + self.amplitude * unit
+
+
+def draw_run(scenario: Scenario, settings: DisturbanceSettings,
+             rng: np.random.Generator) -> tuple[Scenario, FrictionField]:
+    """One run's draws from the run generator: its object (`perturbed_scenario`) and its
+    friction field (flat, factor 1, unless enabled with an amplitude)."""
+    run = perturbed_scenario(scenario, settings, rng)
+    amplitude = settings.friction_field if settings.enabled else 0.0
+    return run, FrictionField(amplitude, settings.friction_field_length_m, rng)
+
+
+def run_frictions(scenario: Scenario, settings: DisturbanceSettings, runs: int) -> list[float]:
+    """The object friction of the sim bridge's first `runs` runs (its start, then one per
+    reset), drawn exactly as it draws them: what a benchmark compares estimates with."""
+    rng, _ = generators(settings)
+    return [draw_run(scenario, settings, rng)[0].object.friction for _ in range(runs)]
 
 
 def _scale(rng: np.random.Generator, sigma: float) -> float:

@@ -21,6 +21,9 @@ class SimPropagator:
     def max_speed(self, start: PlanarPose, action: PokeAction) -> float | Infeasibility:
         return self.simulator.max_speed(start, action)
 
+    def set_object_dynamics(self, friction: float, mass: float) -> None:
+        self.world.set_object_dynamics(friction, mass)
+
     def close(self) -> None:
         self.world.close()
 

@@ -14,6 +14,7 @@ physics and keeps its rate whether a strike runs or not.
 """
 from __future__ import annotations
 
+import collections
 import queue
 import threading
 import time
@@ -54,7 +55,7 @@ from poke_interfaces_py.strike_interface import (
 )
 from poke_interfaces_py.validation import ContractError
 from poke_sim_bridge.disturbance import (
-    DisturbanceSettings, generators, noisy_pose, perturbed_scenario,
+    DisturbanceSettings, draw_run, generators, noisy_pose,
 )
 from poke_sim_bridge.panda import ARM_JOINTS
 from poke_sim_bridge.poke import PokeSimulator, StepHook
@@ -132,6 +133,7 @@ class SimBridgeNode(Node):
         self._half_height = self._scenario.object.half_height
         self._run_rng, self._pose_rng = generators(self._disturbance)
         self._runs = 0
+        self._measured: collections.deque[tuple[float, PlanarPose]] = collections.deque()
         self._start_run()  # the worker does not exist yet: this thread may touch PyBullet
 
         self._lock = threading.Lock()
@@ -205,12 +207,22 @@ class SimBridgeNode(Node):
         snapshot = self._snapshot
         stamp = self._now()
         # numpy Generators lock internally, so the worker may draw from _pose_rng meanwhile.
-        pose = noisy_pose(snapshot.pose, self._disturbance, self._pose_rng)
+        pose = noisy_pose(self._tracked(snapshot.pose), self._disturbance, self._pose_rng)
         self._pose_pub.publish(planar_pose_to_pose_stamped(pose, stamp, self._half_height))
         joints = JointState(name=list(JOINT_NAMES), position=snapshot.joint_positions,
                             velocity=snapshot.joint_velocities)
         joints.header.stamp = stamp
         self._joint_pub.publish(joints)
+
+    def _tracked(self, pose: PlanarPose) -> PlanarPose:
+        """The pose the tracker reports now: `pose` as it was pose_latency_s ago (timer thread
+        only)."""
+        latency = self._disturbance.pose_latency_s if self._disturbance.enabled else 0.0
+        now = time.monotonic()
+        self._measured.append((now, pose))
+        while len(self._measured) > 1 and self._measured[1][0] <= now - latency:
+            self._measured.popleft()
+        return self._measured[0][1]
 
     # --- worker thread ---------------------------------------------------------------------
     def _work(self) -> None:
@@ -224,7 +236,8 @@ class SimBridgeNode(Node):
 
     def _start_run(self) -> None:
         """Draw this run's disturbance and build its world: object at the start, arm stowed."""
-        scenario = perturbed_scenario(self._scenario, self._disturbance, self._run_rng)
+        scenario, self._field = draw_run(self._scenario, self._disturbance, self._run_rng)
+        self._run_object = scenario.object
         self._world = PokeWorld(scenario, gui=self._gui, robots='all')
         self._simulator = PokeSimulator(self._world)
         self._take_snapshot()
@@ -250,6 +263,9 @@ class SimBridgeNode(Node):
                 self._report(strike_id, StrikeState.ACCEPTED, '')
             self._report(strike_id, StrikeState(phase), '')
 
+        rest = self._world.object_pose()
+        self._world.set_object_dynamics(
+            self._run_object.friction * self._field.factor(rest.x, rest.y), self._run_object.mass)
         try:
             outcome, error = self._simulator.execute(action, self._paced_step(), on_phase), None
         except _Stopped:  # shutting down: no status, the context is already gone

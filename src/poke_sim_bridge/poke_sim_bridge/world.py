@@ -98,6 +98,15 @@ class PokeWorld:
                           physicsClientId=self.client)
         self._fresh_at = pose
 
+    def set_object_dynamics(self, friction: float, mass: float) -> None:
+        """Give the object this friction and mass, at once and in every later placement."""
+        spec = self.scenario.object
+        if (spec.friction, spec.mass) != (friction, mass):
+            self.scenario = self.scenario.with_object_dynamics(friction, mass)
+            pb.changeDynamics(self.object, -1, mass=mass, lateralFriction=friction,
+                              physicsClientId=self.client)
+            self._fresh_at = None  # a placement makes a new body of it: no history at all
+
     def object_pose(self) -> PlanarPose:
         position, orientation = pb.getBasePositionAndOrientation(self.object,
                                                                  physicsClientId=self.client)

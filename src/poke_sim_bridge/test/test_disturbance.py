@@ -1,4 +1,5 @@
 """The disturbance model: seeded and repeatable, the identity when disabled, draws in bounds."""
+import dataclasses
 import math
 
 import pytest
@@ -33,8 +34,21 @@ def test_same_seed_draws_same_friction_and_mass_and_runs_differ():
 def test_disabled_is_the_identity():
     scenario = make_scenario()
     run_rng, pose_rng = generators(DisturbanceSettings(seed=7))
-    assert perturbed_scenario(scenario, DisturbanceSettings(), run_rng) is scenario
+    assert perturbed_scenario(scenario, DisturbanceSettings(), run_rng) == scenario
     assert noisy_pose(START, DisturbanceSettings(), pose_rng) == START
+
+
+def test_fixed_scales_apply_with_the_disturbance_off_and_under_its_draws():
+    scenario = make_scenario()
+    nominal = scenario.object
+    scaled = DisturbanceSettings(friction_scale=0.75, mass_scale=1.5)
+    run_rng, _ = generators(scaled)
+    off = perturbed_scenario(scenario, scaled, run_rng).object
+    assert (off.friction, off.mass) == pytest.approx((0.75 * nominal.friction, 1.5 * nominal.mass))
+    for _ in range(50):
+        on = perturbed_scenario(scenario, dataclasses.replace(scaled, enabled=True), run_rng).object
+        assert abs(on.friction / off.friction - 1.0) <= TRUNCATION * scaled.friction_sigma + 1e-9
+        assert abs(on.mass / off.mass - 1.0) <= TRUNCATION * scaled.mass_sigma + 1e-9
 
 
 def test_draws_stay_within_their_bounds_and_only_touch_friction_and_mass():

@@ -23,9 +23,12 @@ from __future__ import annotations
 
 import math
 
-from poke_interfaces_py.domain import ExecutorState, PlanarPose, PokeAction, PokePlan
+from poke_interfaces_py.domain import (
+    ExecutorState, FailureCause, PlanarPose, PokeAction, PokePlan,
+)
 from poke_interfaces_py.geometry import reanchor
 from poke_interfaces_py.scenario import GoalRegion
+from poke_planner.execution.object_estimate import ObjectEstimate
 from poke_planner.execution.policy import ExecutionPolicy, TrackingError
 from poke_planner.execution.report import ExecutionReport
 
@@ -47,6 +50,8 @@ class GoalRun:
         self.execution_time_s = 0.0
         self.error = TrackingError()
         self.observed: PlanarPose | None = None
+        self.estimate: ObjectEstimate | None = None  # the object as learnt so far, if learnt
+        self.failure: FailureCause | None = None  # why it FAILED, once it has
         self._next_poke = 0
         self._clock = now
 
@@ -110,6 +115,7 @@ class GoalRun:
     def _replan(self, why: str, now: float) -> ExecutorState:
         """REPLANNING from the observed pose, or FAILED once `max_replans` is used up."""
         if self.replans == self.policy.max_replans:
+            self.failure = FailureCause.REPLAN_LIMIT
             return self._enter(ExecutorState.FAILED, now,
                                f'{why}, and the limit of {self.policy.max_replans} replans '
                                'is reached')
@@ -117,12 +123,16 @@ class GoalRun:
         return self._enter(ExecutorState.REPLANNING, now,
                            f'{why}: replanning from {_pose_text(self.observed)}')
 
-    def finish(self, state: ExecutorState, reason: str, now: float) -> ExecutorState:
-        """End the goal as FAILED or CANCELED with `reason` (a no-op once it has ended)."""
+    def finish(self, state: ExecutorState, reason: str, now: float,
+               cause: FailureCause = FailureCause.INTERNAL) -> ExecutorState:
+        """End the goal as FAILED (for `cause`) or CANCELED with `reason` (a no-op once it has
+        ended)."""
         if state not in (ExecutorState.FAILED, ExecutorState.CANCELED):
             raise ValueError(f'finish() ends a goal as FAILED or CANCELED, not {state.value}')
         if self.state.is_terminal:
             return self.state
+        if state is ExecutorState.FAILED:
+            self.failure = cause
         return self._enter(state, now, reason)
 
     # --- what to report -------------------------------------------------------------------
@@ -143,7 +153,9 @@ class GoalRun:
             yaw_error_rad=self.error.yaw_rad,
             task_time_s=self.planning_time_s + self.execution_time_s,
             goal_x=self.goal.position[0], goal_y=self.goal.position[1],
-            goal_tolerance_m=self.goal.tolerance, goal_distance_m=self.goal_distance_m)
+            goal_tolerance_m=self.goal.tolerance, goal_distance_m=self.goal_distance_m,
+            failure='' if self.failure is None else self.failure.value,
+            **(self.estimate.status_values() if self.estimate is not None else {}))
 
     # --- internals ------------------------------------------------------------------------
     def _arrived(self, when: str) -> str:

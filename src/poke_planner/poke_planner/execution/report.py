@@ -11,8 +11,10 @@ from poke_interfaces_py.domain import ExecutorState
 class ExecutionReport:
     """The values of one /poke_executor/status, in publication order; defaults mean IDLE.
 
-    The first eight fields are SPEC §5's keys; the rest say which goal the report is about
-    (position and tolerance) and how far the object is from it. Unknown numbers are NaN.
+    The first eight fields are SPEC §5's keys; then which goal the report is about
+    (position and tolerance), how far the object is from it, why it failed (if it did), and
+    the estimate of the object's friction and mass (SPEC §5's additions). Unknown numbers
+    are NaN.
     """
 
     state: ExecutorState = ExecutorState.IDLE
@@ -28,3 +30,8 @@ class ExecutionReport:
     goal_y: float = math.nan
     goal_tolerance_m: float = math.nan
     goal_distance_m: float = math.nan
+    failure: str = ''  # a FailureCause value once FAILED
+    friction_estimate: float = math.nan
+    friction_estimate_std: float = math.nan
+    mass_estimate: float = math.nan
+    mass_estimate_std: float = math.nan

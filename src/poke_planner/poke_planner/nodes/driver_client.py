@@ -20,7 +20,9 @@ from rclpy.node import Node
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from poke_interfaces_py.conversions import diagnostic_to_status, ns_to_stamp, stamp_to_ns
-from poke_interfaces_py.domain import ExecutorState, PlanarPose, PokeAction, Status, StrikeState
+from poke_interfaces_py.domain import (
+    ExecutorState, FailureCause, PlanarPose, PokeAction, Status, StrikeState,
+)
 from poke_interfaces_py.names import OBJECT_POSE_TOPIC, STRIKE_STATUS_TOPIC, STRIKE_TOPIC
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.strike_interface import (
@@ -146,7 +148,8 @@ class DriverClient:
             raise PokeRefused(reason)
         if state is not StrikeState.DONE:
             verb = 'refused' if state is StrikeState.REFUSED else 'failed'
-            raise GoalEnded(ExecutorState.FAILED, f'the arm driver {verb} {label}: {reason}')
+            raise GoalEnded(ExecutorState.FAILED, f'the arm driver {verb} {label}: {reason}',
+                            FailureCause.STRIKE)
         try:
             resting = final_pose_of(status)
         except ContractError as exc:

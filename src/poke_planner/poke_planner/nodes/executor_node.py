@@ -33,8 +33,15 @@ and `DriverClient` (the arm driver). For every goal:
    called back (the seam has no cancel): the next goal waits for it to end.
 
 Status: /poke_executor/status (latched) carries `execution.ExecutionReport` — SPEC §5's keys,
-then `task_time_s`, `goal_x`, `goal_y`, `goal_tolerance_m`, `goal_distance_m` — once at
-start-up (IDLE), at every state change and after every poke.
+then `task_time_s`, `goal_x`, `goal_y`, `goal_tolerance_m`, `goal_distance_m`, `failure` (a
+`FailureCause` once FAILED) and the object estimate (`friction_estimate`, `mass_estimate` and
+their `_std`) — once at start-up (IDLE), at every state change and after every poke.
+
+The object model: with `estimate_object` (the default) every executed poke updates an
+`ObjectEstimator` (a grid posterior over friction and mass that re-simulates the poke in a
+world of the planner's `scenario`, read once from the planner node's parameters), and
+before every plan request the planner's `object_friction`, `object_mass` and their `_std`
+are set to the estimate through its parameter services. Each goal starts from the prior.
 
 Threads: callbacks only record what arrived and wake the worker thread, which runs one goal
 at a time; every wait of the worker is bounded and woken by callbacks, so cancel and new
@@ -65,7 +72,7 @@ from std_srvs.srv import Trigger
 from poke_interfaces_py.conversions import (
     executor_status, planar_pose_to_pose_stamped, status_to_diagnostic,
 )
-from poke_interfaces_py.domain import ExecutorState
+from poke_interfaces_py.domain import ExecutorState, FailureCause
 from poke_interfaces_py.names import (
     EXECUTOR_CANCEL_SERVICE, EXECUTOR_STATUS_TOPIC, GOAL_TOPIC, PLAN_POKE_SERVICE,
 )
@@ -73,15 +80,18 @@ from poke_interfaces_py.parameters import declare_settings
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.reasons import GOAL_CANCELED, GOAL_PREEMPTED
 from poke_interfaces_py.scenario import GoalRegion
+from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.settings import SettingError, setting
 from poke_interfaces_py.spinning import run_node
 from poke_interfaces_py.validation import ContractError, validate_pose_stamped
 from poke_planner.execution.goal_run import GoalRun
+from poke_planner.execution.object_estimate import EstimatorSettings, ObjectEstimator
 from poke_planner.execution.policy import ExecutionPolicy
 from poke_planner.execution.report import ExecutionReport
 from poke_planner.nodes.driver_client import DriverClient, DriverTimeouts, PokeRefused
-from poke_planner.nodes.goal_wait import GoalEnded, T
+from poke_planner.nodes.goal_wait import GoalEnded, T, Wait
 from poke_planner.nodes.planner_client import PlannerClient
+from poke_sim_bridge.propagator import SimPropagator
 
 NODE_NAME = 'executor_node'
 SHUTDOWN_REASON = 'the executor is shutting down'
@@ -124,6 +134,15 @@ class ExecutorParameters:
     rest_wait_s: float = setting(
         0.2, 'if a DONE status reports no resting pose: use the first object pose this long '
         '(s) after DONE', 0.0, 60.0)
+    planner_node: str = setting(
+        'planner_node', 'name of the planner node whose scenario and object model parameters '
+        'the executor reads and sets')
+    estimate_object: bool = setting(
+        True, "learn the object's friction and mass from every executed poke and plan with "
+        'the estimate (false: plan with the nominal object)')
+    model_step: float = setting(
+        0.025, 'the estimate is rounded to multiples of this fraction of nominal before the '
+        "planner gets it (reuses the planner's per-object models)", 0.001, 1.0)
 
     @property
     def policy(self) -> ExecutionPolicy:
@@ -164,6 +183,13 @@ class ExecutorNode(Node):
             super().destroy_node()
             raise
         self._policy = self.parameters.policy
+        try:
+            self._estimation: EstimatorSettings = declare_settings(self, EstimatorSettings,
+                                                                   'estimation.')
+        except SettingError:
+            super().destroy_node()
+            raise
+        self._estimators: dict[str, tuple[ObjectEstimator, SimPropagator]] = {}
         self._changed = threading.Condition()  # guards the fields below; notified on news
         self._queue: collections.deque[_Ticket] = collections.deque()
         self._current: _Ticket | None = None
@@ -173,7 +199,7 @@ class ExecutorNode(Node):
         self._status_pub = self.create_publisher(
             DiagnosticStatus, EXECUTOR_STATUS_TOPIC, qos_for(EXECUTOR_STATUS_TOPIC))
         self._driver = DriverClient(self, group, self._changed, self.parameters.driver_timeouts)
-        self._planner = PlannerClient(self, group, self._changed)
+        self._planner = PlannerClient(self, group, self._changed, self.parameters.planner_node)
         self.create_subscription(PoseStamped, GOAL_TOPIC, self._on_goal,
                                  qos_for(GOAL_TOPIC), callback_group=group)
         self.create_service(Trigger, EXECUTOR_CANCEL_SERVICE, self._on_cancel,
@@ -193,6 +219,8 @@ class ExecutorNode(Node):
             self._stopping = True
             self._changed.notify_all()
         self._worker.join()
+        for _, propagator in self._estimators.values():
+            propagator.close()
         super().destroy_node()
 
     # --- callbacks: record, wake the worker ----------------------------------------------
@@ -240,18 +268,29 @@ class ExecutorNode(Node):
             try:
                 validate_pose_stamped(ticket.msg)
             except ContractError as exc:
-                raise GoalEnded(ExecutorState.FAILED, f'invalid goal: {exc}') from None
+                raise GoalEnded(ExecutorState.FAILED, f'invalid goal: {exc}',
+                                FailureCause.INVALID_GOAL) from None
+            estimator = self._estimator(wait) if p.estimate_object else None
+            if estimator is not None:
+                run.estimate = estimator.reset()
             state = run.observe_start(self._driver.start_pose(wait), time.monotonic())
             self._report(run)
             while not state.is_terminal:
                 if state is ExecutorState.EXECUTING:
                     label = f'poke {run.pokes_executed + 1}'
+                    start, action = run.observed, run.next_action()
                     try:
-                        resting = self._driver.poke(run.next_action(), label, wait)
-                        state = run.poke_done(resting, time.monotonic())
+                        resting = self._driver.poke(action, label, wait)
                     except PokeRefused as refusal:
                         state = run.poke_refused(str(refusal), time.monotonic())
+                    else:
+                        if estimator is not None:
+                            run.estimate = estimator.update(start, action, resting)
+                        state = run.poke_done(resting, time.monotonic())
                 else:
+                    if estimator is not None:
+                        self._planner.set_object_model(estimator.planning_model(p.model_step),
+                                                       p.planner_wait_s, wait)
                     request_start = planar_pose_to_pose_stamped(
                         run.observed, self.get_clock().now().to_msg(), self._driver.object_height)
                     plan = self._planner.request_plan(
@@ -262,13 +301,29 @@ class ExecutorNode(Node):
         except GoalEnded as end:
             if end.state is ExecutorState.FAILED:
                 self._driver.forget_strike()
-            run.finish(end.state, end.reason, time.monotonic())
+            run.finish(end.state, end.reason, time.monotonic(), end.cause)
             self._report(run)
         except Exception as exc:  # a bug must fail the goal, not kill the worker
             self.get_logger().error(f'goal failed on an internal error: {exc!r}')
             self._driver.forget_strike()
             run.finish(ExecutorState.FAILED, f'internal error: {exc!r}', time.monotonic())
             self._report(run)
+
+    def _estimator(self, wait: Wait) -> ObjectEstimator:
+        """The estimator of the planner's scenario, built on first use: a simulator of the
+        nominal object that re-simulates executed pokes under candidate dynamics."""
+        scenario_name = self._planner.planner_scenario(self.parameters.planner_wait_s, wait)
+        if scenario_name not in self._estimators:
+            try:
+                scenario = load_scenario(scenario_name)
+            except ScenarioError as exc:
+                raise GoalEnded(ExecutorState.FAILED, f'cannot estimate the object: {exc}') \
+                    from None
+            propagator = SimPropagator(scenario)
+            estimator = ObjectEstimator(scenario.object.friction, scenario.object.mass,
+                                        propagator, self._estimation)
+            self._estimators[scenario_name] = (estimator, propagator)
+        return self._estimators[scenario_name][0]
 
     def _wait(self, ticket: _Ticket, ready: Callable[[], T | None], deadline: float,
               timeout_reason: str | None) -> T | None:
@@ -292,15 +347,15 @@ class ExecutorNode(Node):
                 now = time.monotonic()
                 if now >= ticket.deadline:
                     raise GoalEnded(ExecutorState.FAILED, 'the goal was not reached within '
-                                    f'{self.parameters.goal_timeout_s:g} s')
+                                    f'{self.parameters.goal_timeout_s:g} s', FailureCause.TIMEOUT)
                 if now - max(self._driver.last_heard, ticket.started) > silent_limit:
                     raise GoalEnded(ExecutorState.FAILED,
                                     'the arm driver (sim bridge) is silent: no object pose and '
-                                    f'no strike status for {silent_limit:g} s')
+                                    f'no strike status for {silent_limit:g} s', FailureCause.DRIVER)
                 if now >= deadline:
                     if timeout_reason is None:
                         return None
-                    raise GoalEnded(ExecutorState.FAILED, timeout_reason)
+                    raise GoalEnded(ExecutorState.FAILED, timeout_reason, FailureCause.TIMEOUT)
                 self._changed.wait(min(WAKE_PERIOD_S, deadline - now, ticket.deadline - now))
 
     # --- status ---------------------------------------------------------------------------

@@ -11,18 +11,20 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Protocol, TypeVar
 
-from poke_interfaces_py.domain import ExecutorState
+from poke_interfaces_py.domain import ExecutorState, FailureCause
 
 T = TypeVar('T')
 
 
 class GoalEnded(Exception):
-    """Ends the goal in progress as FAILED or CANCELED, with a reason."""
+    """Ends the goal in progress as FAILED (with its cause) or CANCELED, with a reason."""
 
-    def __init__(self, state: ExecutorState, reason: str) -> None:
+    def __init__(self, state: ExecutorState, reason: str,
+                 cause: FailureCause = FailureCause.INTERNAL) -> None:
         super().__init__(reason)
         self.state = state
         self.reason = reason
+        self.cause = cause
 
 
 class Wait(Protocol):

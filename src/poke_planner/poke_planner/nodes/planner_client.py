@@ -1,7 +1,9 @@
 """The executor's client of planner_node: one plan request at a time, answered as a plan.
 
 It asks /poke_planner/plan_poke with an explicit start, then takes the pokes from the
-latched poke sequence whose header.stamp is the answer's. An answer without a plan ends
+latched poke sequence whose header.stamp is the answer's. Through the planner node's
+parameter services it also reads the node's `scenario` and sets the object model it plans
+with (`object_friction`, `object_mass`, SPEC §5). An answer without a plan ends
 the goal FAILED with the reason the planner published on /poke_planner/status; a refusal
 because the planner is busy (`busy` value of its status) is asked again until
 `planner_timeout_s`. Callbacks record what arrives under the executor node's condition and
@@ -12,6 +14,7 @@ from __future__ import annotations
 import collections
 import threading
 import time
+from collections.abc import Callable
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
@@ -19,12 +22,15 @@ from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
 from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.task import Future
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from poke_interfaces_py.conversions import (
     bool_value, diagnostic_to_status, poke_sequence_to_actions, stamp_to_ns,
 )
-from poke_interfaces_py.domain import ExecutorState, PlanResult, PokePlan, Status
+from poke_interfaces_py.domain import ExecutorState, FailureCause, PlanResult, PokePlan, Status
 from poke_interfaces_py.names import (
     PLAN_POKE_SERVICE, PLANNER_POKE_SEQUENCE_TOPIC, PLANNER_STATUS_TOPIC,
 )
@@ -46,8 +52,11 @@ SEQUENCE_MEMORY = 8
 class PlannerClient:
     """plan_poke requests of one node, with the poke sequences and statuses that explain them."""
 
-    def __init__(self, node: Node, group: CallbackGroup, changed: threading.Condition) -> None:
+    def __init__(self, node: Node, group: CallbackGroup, changed: threading.Condition,
+                 planner_node: str) -> None:
         self._node = node
+        self._planner_node = planner_node
+        self._parameters = AsyncParameterClient(node, planner_node, callback_group=group)
         self._changed = changed  # guards the fields below; notified on news
         self._sequences: collections.OrderedDict[int, MultiDOFJointTrajectory] = \
             collections.OrderedDict()
@@ -109,11 +118,47 @@ class PlannerClient:
             if status is None:
                 raise GoalEnded(ExecutorState.FAILED, 'the planner answered without a plan '
                                 'and published no status saying why')
-            if not _busy(status):
+            if not _flag(status, 'busy'):
+                cause = FailureCause.OUT_OF_REACH if _flag(status, 'unmovable') else \
+                    FailureCause.NO_PLAN
                 raise GoalEnded(ExecutorState.FAILED,
                                 f'the planner found no plan ({status.message}): '
-                                f"{status.values.get('reason', '')}")
+                                f"{status.values.get('reason', '')}", cause)
             wait(lambda: None, min(time.monotonic() + BUSY_RETRY_S, deadline), None)
+
+    def planner_scenario(self, timeout_s: float, wait: Wait) -> str:
+        """The planner node's `scenario` parameter (a name or a path)."""
+        future = self._parameter_call(lambda: self._parameters.get_parameters(['scenario']),
+                                      timeout_s, wait)
+        values = future.result().values
+        if not values or values[0].type != Parameter.Type.STRING.value:
+            raise GoalEnded(ExecutorState.FAILED, f'{self._planner_node} has no scenario '
+                            'parameter to estimate the object with')
+        return values[0].string_value
+
+    def set_object_model(self, model: dict[str, float], timeout_s: float, wait: Wait) -> None:
+        """Make the planner plan for this object (`object_friction`, `object_mass` and their
+        `_std`: the planner node's parameters) from its next request."""
+        parameters = [Parameter(name, value=float(value)) for name, value in model.items()]
+        future = self._parameter_call(lambda: self._parameters.set_parameters(parameters),
+                                      timeout_s, wait)
+        refused = [r.reason for r in future.result().results if not r.successful]
+        if refused:
+            raise GoalEnded(ExecutorState.FAILED, f'{self._planner_node} refused the object '
+                            f'model {model}: {"; ".join(refused)}')
+
+    def _parameter_call(self, call: Callable[[], Future], timeout_s: float,
+                        wait: Wait) -> Future:
+        """A parameter service call to the planner node, answered within `timeout_s`."""
+        deadline = time.monotonic() + timeout_s
+        wait(lambda: self._parameters.services_are_ready() or None, deadline,
+             f'the parameter services of {self._planner_node} are not available within '
+             f'{timeout_s:g} s')
+        future = call()
+        future.add_done_callback(self._notify)
+        wait(lambda: future.done() or None, deadline,
+             f'{self._planner_node} did not answer a parameter request within {timeout_s:g} s')
+        return future
 
     def _failure_since(self, sent: float) -> Status | None:
         """The first failure status of the planner received after `sent` (under the lock)."""
@@ -136,9 +181,11 @@ class PlannerClient:
         return plan
 
 
-def _busy(status: Status) -> bool:
-    """Whether a planner status refuses a request only because another one is being planned."""
+def _flag(status: Status, key: str) -> bool:
+    """A planner status's boolean `key`, false if absent: `busy` (refused only because another
+    request is being planned), `unmovable` (no poke of robot 1 can move the object from the
+    start)."""
     try:
-        return bool_value(status, 'busy')
+        return bool_value(status, key)
     except ContractError:
         return False

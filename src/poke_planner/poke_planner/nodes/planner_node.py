@@ -33,7 +33,13 @@ Parameters (config/planner.yaml documents each): `scenario`, `planner` (a name o
 planning registry) and every `PlannerSettings` field under its own name, declared with
 their ranges by `poke_interfaces_py.parameters` (a number parameter also takes an integer).
 They are read once at start-up and are read-only; a bad value is logged as an error naming
-it and `main` returns 1. Start-up then builds the planner's models (PokeRRT*: the data set
+it and `main` returns 1. Two more describe the object the planner plans for and may be set
+at run time through the standard parameter services (SPEC §5): `object_friction` and
+`object_mass`, by default the scenario's nominal values. The executor sets them to its
+estimate of the real object before each request; a value out of range is refused with the
+reason, and an accepted one applies from the next request on (a search in progress keeps
+the model it started with). PokeRRT* then builds its data set for the new object (cached,
+like any other object's). Start-up then builds the planner's models (PokeRRT*: the data set
 and the strike speed map, cached on disk) before the plan service appears, and logs how long
 that took: a warm cache takes a fraction of a second, a cold one a few seconds.
 Shutdown stops a search in progress at its next termination check, so Ctrl-C never waits
@@ -41,6 +47,7 @@ for the time budget.
 """
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
 from dataclasses import dataclass
@@ -49,6 +56,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor
@@ -66,12 +74,12 @@ from poke_interfaces_py.names import (
     OBJECT_POSE_TOPIC, PLAN_POKE_SERVICE, PLANNER_GRAPH_TOPIC, PLANNER_PATH_TOPIC,
     PLANNER_POKE_SEQUENCE_TOPIC, PLANNER_STATUS_TOPIC, WORLD_FRAME,
 )
-from poke_interfaces_py.parameters import declare_settings
+from poke_interfaces_py.parameters import declare_parameters, declare_settings
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.reasons import PLANNER_BUSY, PLANNER_NO_POSE
 from poke_interfaces_py.scenario import GoalRegion, Scenario
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
-from poke_interfaces_py.settings import SettingError, setting, setting_specs
+from poke_interfaces_py.settings import SettingError, SettingSpec, setting, setting_specs
 from poke_interfaces_py.spinning import run_node
 from poke_interfaces_py.validation import (
     ContractError, validate_pose_stamped, validate_tolerance,
@@ -82,6 +90,7 @@ from poke_planner.planning.models.poke_dataset import cache_dir
 from poke_planner.planning.problem import (
     PlanningProblem, PlanningResult, PlanningStats, Termination,
 )
+from poke_planner.planning.robustness import ObjectUncertainty
 from poke_planner.planning.settings import PlannerSettings
 from poke_sim_bridge.propagator import SimPropagator
 
@@ -110,6 +119,27 @@ def parameter_defaults() -> dict[str, object]:
     """Every parameter of the node and its default, in declaration order."""
     return {spec.name: spec.default for settings in (PlannerNodeParameters, PlannerSettings)
             for spec in setting_specs(settings)}
+
+
+OBJECT_DYNAMICS = (
+    SettingSpec('object_friction', 1.0, "friction of the object the planner plans for (the "
+                "scenario's nominal one unless set; settable at run time)", 0.01, 5.0,
+                read_only=False),
+    SettingSpec('object_mass', 1.0, "mass (kg) of the object the planner plans for (the "
+                "scenario's nominal one unless set; settable at run time)", 0.001, 100.0,
+                read_only=False),
+    SettingSpec('object_friction_std', 1.0, 'standard deviation of object_friction, from which '
+                'robust_samples draws objects (by default 15 % of the nominal friction; '
+                'settable at run time)', 0.0, 5.0, read_only=False),
+    SettingSpec('object_mass_std', 1.0, 'standard deviation (kg) of object_mass, from which '
+                'robust_samples draws objects (by default 15 % of the nominal mass; settable '
+                'at run time)', 0.0, 100.0, read_only=False),
+)
+"""The run-time parameters; their defaults come from the scenario."""
+
+NOMINAL_SPREAD = 0.15
+"""Default relative uncertainty of the object model: what a lab knows of a friction and a
+mass it has not measured on this table (the sim bridge's disturbance draws the same)."""
 
 
 class _Rejection(Exception):
@@ -151,7 +181,6 @@ class PlannerNode(Node):
         except SettingError:
             super().destroy_node()
             raise
-        self.scenario: Scenario = self.planner.scenario
         self.settings: PlannerSettings = self.planner.settings
         self._busy = threading.Lock()
         self._stop = threading.Event()
@@ -181,8 +210,13 @@ class PlannerNode(Node):
             f'{self.settings.time_budget_s:g} s, seed {self.settings.seed}), serving '
             f'{PLAN_POKE_SERVICE}')
 
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario planned in, with the object dynamics of the latest request."""
+        return self.planner.scenario
+
     def _configure(self) -> Planner:
-        """Declare every parameter (read-only) and build the planner they describe."""
+        """Declare every parameter and build the planner they describe."""
         own: PlannerNodeParameters = declare_settings(self, PlannerNodeParameters)
         settings: PlannerSettings = declare_settings(self, PlannerSettings)
         if own.planner not in planner_names():
@@ -192,6 +226,16 @@ class PlannerNode(Node):
             scenario = load_scenario(own.scenario)
         except ScenarioError as exc:
             raise SettingError(f"parameter 'scenario': {exc}") from None
+        friction, mass = scenario.object.friction, scenario.object.mass
+        nominal = {'object_friction': friction, 'object_mass': mass,
+                   'object_friction_std': NOMINAL_SPREAD * friction,
+                   'object_mass_std': NOMINAL_SPREAD * mass}
+        self._object_specs = {spec.name: dataclasses.replace(spec, default=nominal[spec.name])
+                              for spec in OBJECT_DYNAMICS}
+        dynamics = declare_parameters(self, self._object_specs.values())
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        scenario = scenario.with_object_dynamics(dynamics['object_friction'],
+                                                 dynamics['object_mass'])
         return make_planner(own.planner, scenario, SimPropagator, settings)
 
     def destroy_node(self) -> None:
@@ -207,6 +251,19 @@ class PlannerNode(Node):
 
     def _on_object_pose(self, msg: PoseStamped) -> None:
         self._latest_pose = msg  # validated when a request uses it
+
+    def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        """Accept a run-time object model within its range (the read-only parameters are
+        refused by rclpy before this is asked)."""
+        for parameter in parameters:
+            spec = self._object_specs.get(parameter.name)
+            if spec is None:
+                continue
+            try:
+                spec.check(parameter.value)
+            except SettingError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
 
     def _on_plan_poke(self, request: GetPlan.Request,
                       response: GetPlan.Response) -> GetPlan.Response:
@@ -227,6 +284,7 @@ class PlannerNode(Node):
     def _plan(self, request: GetPlan.Request) -> tuple[PlanningResult, PlanningProblem | None]:
         """The planner's result for a request, or its rejection (then without a problem)."""
         started = time.monotonic()
+        self._apply_object_dynamics()
         try:
             problem = self._problem(request)
         except _Rejection as exc:
@@ -238,6 +296,16 @@ class PlannerNode(Node):
             f'({gx:.3f}, {gy:.3f}) ± {problem.goal.tolerance:.3f} m')
         termination = _StoppableTermination(self.settings, self._stop)
         return self.planner.solve(problem, termination), problem
+
+    def _apply_object_dynamics(self) -> None:
+        """Plan with the latest object model parameters (set at run time)."""
+        friction, mass, friction_std, mass_std = (
+            float(self.get_parameter(name).value) for name in self._object_specs)
+        if (friction, mass) != (self.scenario.object.friction, self.scenario.object.mass):
+            self.get_logger().info(f'planning for an object of friction {friction:.3f} and '
+                                   f'mass {mass:.3f} kg from now on')
+        self.planner.set_object_dynamics(friction, mass,
+                                         ObjectUncertainty(friction_std, mass_std))
 
     def _problem(self, request: GetPlan.Request) -> PlanningProblem:
         """The planning problem of a request; a rejection if it breaks the contract."""
@@ -275,7 +343,12 @@ class PlannerNode(Node):
         stats = result.stats
         status = planner_status(result.status, result.reason, stats.planning_time_s, num_pokes,
                                 stats.num_nodes, busy=busy, simulated_pokes=stats.simulated_pokes,
-                                planner=self.planner.name, seed=self.settings.seed)
+                                planner=self.planner.name, seed=self.settings.seed,
+                                object_friction=self.scenario.object.friction,
+                                object_mass=self.scenario.object.mass,
+                                predicted_success=stats.predicted_success,
+                                robustness_pokes=stats.robustness_pokes,
+                                unmovable=result.unmovable)
         self._status_pub.publish(status_to_diagnostic(status))
         summary = f'{result.status.value} in {stats.planning_time_s:.2f} s: {result.reason}'
         if result.succeeded:

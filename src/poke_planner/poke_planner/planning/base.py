@@ -16,12 +16,15 @@ from poke_interfaces_py.domain import PlanarPose, PlanResult
 from poke_interfaces_py.scenario import Scenario
 from poke_planner.planning.problem import PlanningProblem, PlanningResult, PlanningStats, Termination
 from poke_planner.planning.propagator import PropagatorFactory
+from poke_planner.planning.robustness import ObjectUncertainty, OutcomeCheck, dynamics_samples
 from poke_planner.planning.rollouts import Rollouts
 from poke_planner.planning.settings import PlannerSettings
 from poke_planner.planning.validity import PoseValidity
 
 
 START_CONTACT_TOLERANCE = 0.01  # m of footprint overlap accepted at the start (contact)
+SAMPLES_STREAM = 1  # the object samples' generator: seeded by (seed, this), apart from the
+# search's, so that the search with robust_samples = 0 is unchanged
 
 
 class Planner(abc.ABC):
@@ -35,6 +38,8 @@ class Planner(abc.ABC):
         self.settings = settings
         self.propagators = propagators
         self.rollouts = Rollouts(propagators, scenario, settings.rollout_workers)
+        self.uncertainty = ObjectUncertainty()
+        self.outcome_check = self._outcome_check(PlanningProblem.from_scenario(scenario), [])
         self.validity = PoseValidity(scenario, settings.obstacle_clearance)
         # A start is where the object really rests: it may touch an obstacle it grazed, so
         # only overlaps deeper than the contact tolerance make it invalid.
@@ -51,6 +56,22 @@ class Planner(abc.ABC):
         models), so that the first request is as quick as the others."""
         self.rollouts.wait_ready()
 
+    def set_object_dynamics(self, friction: float, mass: float,
+                            uncertainty: ObjectUncertainty = ObjectUncertainty()) -> None:
+        """Plan for an object with this friction and mass from the next request on (the
+        executor's estimate of the real one), and check the decisive pokes under samples of
+        `uncertainty` (`robust_samples`); models built for another object are dropped."""
+        self.uncertainty = uncertainty
+        object_ = self.scenario.object
+        if (object_.friction, object_.mass) == (friction, mass):
+            return
+        self.scenario = self.scenario.with_object_dynamics(friction, mass)
+        self.rollouts.set_object_dynamics(friction, mass)
+        self.object_changed()
+
+    def object_changed(self) -> None:
+        """Drop what was built for the previous object. Nothing, unless a planner has models."""
+
     def close(self) -> None:
         """Release the planner's propagators (and rollout workers)."""
         self.rollouts.close()
@@ -62,16 +83,36 @@ class Planner(abc.ABC):
         rejection = self.check_problem(problem)
         if rejection is not None:
             status, reason = rejection
-            return PlanningResult(status, reason, stats=PlanningStats(termination.elapsed()))
-        rng = np.random.default_rng(self.settings.seed if seed is None else seed)
-        result = self._solve(problem, termination, rng)
+            return PlanningResult(status, reason, stats=PlanningStats(termination.elapsed()),
+                                  unmovable=self.out_of_reach(problem.start))
+        seed = self.settings.seed if seed is None else seed
+        object_ = self.scenario.object
+        samples = dynamics_samples(object_.friction, object_.mass, self.uncertainty,
+                                   self.settings.robust_samples,
+                                   np.random.default_rng([seed, SAMPLES_STREAM]))
+        self.outcome_check = self._outcome_check(problem, samples)
+        result = self._solve(problem, termination, np.random.default_rng(seed))
+        if result.plan is not None:
+            result.stats.predicted_success = self.outcome_check.success(
+                result.plan.poses[-2], result.plan.actions[-1])
+        result.stats.robustness_pokes = self.outcome_check.checked_pokes
         result.stats.planning_time_s = termination.elapsed()
         return result
+
+    def _outcome_check(self, problem: PlanningProblem, samples: list) -> OutcomeCheck:
+        base = self.scenario.poking_robot.base
+        return OutcomeCheck(self.rollouts, problem.goal, samples, self.settings.robust_fraction,
+                            (base[0], base[1]), self.reach)
 
     @abc.abstractmethod
     def _solve(self, problem: PlanningProblem, termination: Termination,
                rng: np.random.Generator) -> PlanningResult:
         """Plan for a validated problem."""
+
+    def out_of_reach(self, pose: PlanarPose) -> bool:
+        """Whether the object at `pose` is beyond robot 1's reach: no poke can move it."""
+        base = self.scenario.poking_robot.base
+        return math.hypot(pose.x - base[0], pose.y - base[1]) > self.reach
 
     def check_problem(self, problem: PlanningProblem) -> tuple[PlanResult, str] | None:
         """(INVALID_START or INVALID_GOAL, reason) if the problem cannot be planned, else None."""
@@ -79,11 +120,11 @@ class Planner(abc.ABC):
         problem_text = self.start_validity.problem(start)
         if problem_text is not None:
             return PlanResult.INVALID_START, f'start is invalid: {problem_text}'
-        base = self.scenario.poking_robot.base
-        if math.hypot(start.x - base[0], start.y - base[1]) > self.reach:
+        if self.out_of_reach(start):
             return (PlanResult.INVALID_START,
-                    f'start is out of robot 1\'s reach: no contour point is within '
-                    f'{self.settings.arm_reach:.2f} m of its base')
+                    f'the object at ({start.x:.3f}, {start.y:.3f}) is out of robot 1\'s reach: '
+                    f'no contour point is within {self.settings.arm_reach:.2f} m of its base, '
+                    'no poke can move it')
         gx, gy = goal.position
         if not all(math.isfinite(v) for v in (gx, gy, goal.tolerance)) or goal.tolerance <= 0.0:
             return PlanResult.INVALID_GOAL, 'goal position or tolerance is not a finite positive number'
@@ -94,6 +135,7 @@ class Planner(abc.ABC):
             return (PlanResult.INVALID_GOAL,
                     f'the object cannot rest at the goal ({gx:.3f}, {gy:.3f}) in any orientation: '
                     f'{self.validity.problem(PlanarPose(gx, gy, 0.0))}')
+        base = self.scenario.poking_robot.base
         gap = math.hypot(gx - base[0], gy - base[1]) - goal.tolerance
         if gap > self.reach + self.settings.max_slide:
             return (PlanResult.INVALID_GOAL,

@@ -67,11 +67,23 @@ class PokeRRT(Planner):
                               problem, termination, stats)
             tree.record_extension(near, new is not None, self.settings.max_extension_failures,
                                   towards_goal=is_goal)
-            if new is not None and problem.goal.contains(tree.nodes[new].pose):
+            if new is not None and self.reached(tree, new):
                 goal_nodes.append(new)
                 if stop_at_goal:
                     break
         return goal_nodes
+
+    def usable(self, start: PlanarPose, action: PokeAction, pose: PlanarPose) -> bool:
+        """Whether the resting pose `pose` of `action` from `start` may join the tree: clear
+        of obstacles and on the table, and not a likely dead end beyond robot 1's reach."""
+        return (self.validity.is_valid(pose)
+                and self.outcome_check.keeps_within_reach(start, action, pose))
+
+    def reached(self, tree: PokeTree, node: int) -> bool:
+        """Whether tree node `node` counts as reaching the goal (robustly, with samples)."""
+        child = tree.nodes[node]
+        return child.parent >= 0 and self.outcome_check.reaches_goal(
+            tree.nodes[child.parent].pose, child.action, child.pose)
 
     def candidate_actions(self, pose: PlanarPose, target: PlanarPose,
                           rng: np.random.Generator) -> list[PokeAction]:
@@ -118,9 +130,9 @@ class PokeRRT(Planner):
             if not outcome.ok or outcome.final_pose.distance_to(start) < MIN_PROGRESS:
                 continue
             pose = outcome.final_pose
-            if not self.validity.is_valid(pose):
+            if not self.usable(start, action, pose):
                 continue
-            if problem.goal.contains(pose):
+            if self.outcome_check.reaches_goal(start, action, pose):
                 best = (-1.0, pose, action)
                 break
             d = score(pose)
@@ -145,8 +157,15 @@ class PokeRRT(Planner):
                 f'no plan within the {termination.time_budget_s:.1f} s time budget '
                 f'({len(tree)} nodes, {stats.simulated_pokes} simulated pokes)',
                 stats=stats, graph=tree.snapshot())
-        limit = (f'the node limit of {termination.max_nodes} nodes' if len(tree) >= termination.max_nodes
-                 else 'every node of the tree failed to extend')
+        root = tree.nodes[0].pose
+        if len(tree) >= termination.max_nodes:
+            limit = f'the node limit of {termination.max_nodes} nodes'
+        elif len(tree) == 1:
+            limit = (f'no poke of robot 1 moves the object at ({root.x:.3f}, {root.y:.3f}): '
+                     'every one tried from there was infeasible')
+        else:
+            limit = 'every node of the tree failed to extend'
         return PlanningResult(
             PlanResult.NO_PLAN, f'no plan: {limit} ({stats.simulated_pokes} simulated pokes)',
-            stats=stats, graph=tree.snapshot())
+            stats=stats, graph=tree.snapshot(),
+            unmovable=len(tree) == 1 and len(tree) < termination.max_nodes)

@@ -124,6 +124,13 @@ class PokeRRTStar(PokeRRT):
         self._dataset, self._strike_grid = self.dataset, self.strike_grid
         super().prepare()
 
+    def object_changed(self) -> None:
+        """The data set and the goal maps describe the object's slides: built again for the
+        new one (from the cache if it was seen before). The speed map and the strike grid
+        describe the arm at the object's height, which stays."""
+        self._dataset = None
+        self._goal_maps = None
+
     def goal_maps(self, goal: GoalRegion) -> tuple[GoalDistanceField, PokesToGoMap]:
         """The distance field and pokes-to-go map of `goal`, kept while requests ask for the
         same goal (building them takes one to two seconds)."""
@@ -174,7 +181,7 @@ class PokeRRTStar(PokeRRT):
             else:
                 added = self.extend_towards(search, near, target)
             tree.record_extension(near, bool(added), self.settings.max_extension_failures)
-            reached = [i for i in added if search.problem.goal.contains(tree.nodes[i].pose)]
+            reached = [i for i in added if self.reached(tree, i)]
             if reached:
                 search.goal_nodes += reached
                 search.best = min(search.best, min(tree.nodes[i].pokes for i in reached))
@@ -202,7 +209,7 @@ class PokeRRTStar(PokeRRT):
             new = self.add_outcome(search, near, action, next(outcomes))
             if new is not None:
                 added.append(new)
-                if search.problem.goal.contains(search.tree.nodes[new].pose):
+                if self.reached(search.tree, new):
                     break
         return added
 
@@ -230,7 +237,7 @@ class PokeRRTStar(PokeRRT):
         if outcome.infeasibility is None:
             search.stats.simulated_pokes += 1
         if (not outcome.ok or outcome.final_pose.distance_to(start) < MIN_PROGRESS
-                or not self.validity.is_valid(outcome.final_pose)):
+                or not self.usable(start, action, outcome.final_pose)):
             return None
         new = search.tree.add(outcome.final_pose, near, action)
         return new if self.keep(search, new) else None

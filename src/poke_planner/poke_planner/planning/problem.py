@@ -6,6 +6,8 @@ vocabulary with a sentence a person understands.
 """
 from __future__ import annotations
 
+import math
+
 import time
 from dataclasses import dataclass, field
 
@@ -55,6 +57,9 @@ class PlanningStats:
     simulated_pokes: int = 0
     iterations: int = 0
     initial_pokes: int | None = None  # pokes of the first solution found (anytime planners)
+    predicted_success: float = math.nan  # fraction of object samples the last poke reaches
+    # the goal in (NaN: not checked, robust_samples = 0)
+    robustness_pokes: int = 0  # pokes re-simulated under the object samples
 
 
 @dataclass(frozen=True)
@@ -75,6 +80,7 @@ class PlanningResult:
     plan: PokePlan | None = None
     stats: PlanningStats = field(default_factory=PlanningStats)
     graph: GraphSnapshot = field(default_factory=GraphSnapshot)
+    unmovable: bool = False  # no poke of robot 1 can move the object from the start
 
     @property
     def succeeded(self) -> bool:

@@ -23,6 +23,10 @@ class Propagator(Protocol):
     def max_speed(self, start: PlanarPose, action: PokeAction) -> float | Infeasibility:
         """The fastest feasible speed of `action`'s strike from `start`, or why none is."""
 
+    def set_object_dynamics(self, friction: float, mass: float) -> None:
+        """Simulate the object with this friction and mass from now on (an estimate of the
+        real one, or a sample of what it may be)."""
+
     def close(self) -> None:
         """Release what the model holds (a simulator world)."""
 

@@ -51,14 +51,29 @@ def _exit_with_parent(parent: int) -> None:
     os._exit(0)
 
 
-def _max_speeds(table: int, pairs: Sequence[Pair]) -> list[float | Infeasibility]:
+Dynamics = tuple[float, float]
+"""The object's friction and mass."""
+
+
+def _worker_model(table: int, dynamics: Dynamics) -> Propagator:
     model = _worker_models[table]
+    model.set_object_dynamics(*dynamics)
+    return model
+
+
+def _max_speeds(table: int, dynamics: Dynamics,
+                pairs: Sequence[Pair]) -> list[float | Infeasibility]:
+    model = _worker_model(table, dynamics)
     return [model.max_speed(start, action) for start, action in pairs]
 
 
-def _outcomes(table: int, pairs: Sequence[Pair]) -> list[PokeOutcome]:
-    model = _worker_models[table]
+def _outcomes(table: int, dynamics: Dynamics, pairs: Sequence[Pair]) -> list[PokeOutcome]:
+    model = _worker_model(table, dynamics)
     return [model.propagate(start, action) for start, action in pairs]
+
+
+def _outcomes_under(table: int, pair: Pair, samples: Sequence[Dynamics]) -> list[PokeOutcome]:
+    return [_worker_model(table, dynamics).propagate(*pair) for dynamics in samples]
 
 
 class Rollouts:
@@ -70,13 +85,15 @@ class Rollouts:
         self.workers = workers
         self._propagators, self._scenarios = propagators, (scenario, scenario.bare())
         self._local: dict[int, Propagator] = {}  # built on first use
+        self.dynamics: Dynamics = (scenario.object.friction, scenario.object.mass)
         self._pool: ProcessPoolExecutor | None = None
         self._starting: list[Future] = []
         if workers > 1:
             self._pool = ProcessPoolExecutor(workers, multiprocessing.get_context('spawn'),
                                              _start_worker, (propagators, self._scenarios))
             # start every worker now, in the background
-            self._starting = [self._pool.submit(_max_speeds, 0, ()) for _ in range(workers)]
+            self._starting = [self._pool.submit(_max_speeds, 0, self.dynamics, ())
+                              for _ in range(workers)]
 
     def wait_ready(self) -> None:
         """Return once every worker holds its worlds (at once with one worker), so that the
@@ -84,6 +101,13 @@ class Rollouts:
         for future in self._starting:
             future.result()
         self._starting = []
+
+    def set_object_dynamics(self, friction: float, mass: float) -> None:
+        """Simulate the object with this friction and mass from the next batch on (workers
+        receive it with every batch, so none keeps an older one)."""
+        self.dynamics = (friction, mass)
+        for model in self._local.values():
+            model.set_object_dynamics(friction, mass)
 
     def max_speeds(self, pairs: Sequence[Pair], bare: bool = False) -> list[float | Infeasibility]:
         """The fastest feasible strike speed of each poke, or why it has none."""
@@ -101,18 +125,36 @@ class Rollouts:
             return (self._model(table).propagate(start, action) for start, action in pairs)
         return iter(self._map(_outcomes, table, pairs))
 
+    def outcomes_under(self, start: PlanarPose, action: PokeAction,
+                       samples: Sequence[Dynamics]) -> list[PokeOutcome]:
+        """The outcome of one poke under each of several object dynamics (robustness checks),
+        split over the workers like a batch."""
+        if self._pool is None:
+            model = self._model(0)
+            outcomes = []
+            for dynamics in samples:
+                model.set_object_dynamics(*dynamics)
+                outcomes.append(model.propagate(start, action))
+            model.set_object_dynamics(*self.dynamics)
+            return outcomes
+        size = -(-len(samples) // self.workers)
+        futures = [self._pool.submit(_outcomes_under, 0, (start, action), samples[i:i + size])
+                   for i in range(0, len(samples), size)]
+        return [outcome for future in futures for outcome in future.result()]
+
     def _model(self, table: int) -> Propagator:
         if table not in self._local:
             self._local[table] = self._propagators(self._scenarios[table])
+            self._local[table].set_object_dynamics(*self.dynamics)
         return self._local[table]
 
-    def _map(self, function: Callable[[int, Sequence[Pair]], list], table: int,
+    def _map(self, function: Callable[[int, Dynamics, Sequence[Pair]], list], table: int,
              pairs: Sequence[Pair]) -> list:
         if not pairs:
             return []
         size = -(-len(pairs) // self.workers)  # ceiling: at most one chunk per worker
         chunks = [pairs[i:i + size] for i in range(0, len(pairs), size)]
-        futures = [self._pool.submit(function, table, chunk) for chunk in chunks]
+        futures = [self._pool.submit(function, table, self.dynamics, chunk) for chunk in chunks]
         return [result for future in futures for result in future.result()]
 
     def close(self) -> None:

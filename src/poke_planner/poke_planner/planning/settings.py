@@ -97,6 +97,17 @@ class PlannerSettings:
         'processes that simulate an iteration\'s candidate pokes (each holds a PyBullet world); '
         '1 simulates them in the planning process',
         1, 64)
+    robust_samples: int = setting(
+        0,
+        'object samples (friction, mass) drawn from the uncertainty of the object model, under '
+        'which the last poke must land in the goal and a poke near the edge of the reach must '
+        'not leave the object beyond it; 0 plans for the nominal object only',
+        0, 1000)
+    robust_fraction: float = setting(
+        0.9,
+        'fraction of the object samples in which a last poke must land in the goal region '
+        '(and a poke near the edge of the reach keep the object within it)',
+        0.0, 1.0)
     # PokeRRT* only
     dataset_size: int = setting(
         300,
@@ -137,7 +148,7 @@ class PlannerSettings:
         'PokeRRT* only: rewiring radius as a fraction of the mean random-poke displacement',
         0.0, 10.0)
     rewire_yaw_weight: float = setting(
-        0.1,
+        0.0,
         'PokeRRT* only: weight of the yaw difference (modulo a half turn) in the rewiring '
         'distance (m/rad); 0 prunes by position alone',
         0.0, 10.0)

@@ -82,7 +82,7 @@ class Trial:
         return cls(**{name: convert[kinds[name]](text) for name, text in row.items()})
 
 
-_planners: dict[tuple[str, str], Planner] = {}
+_planners: dict[tuple[str, str, float, str], Planner] = {}
 
 
 Job = tuple[str, str, int, float, str]
@@ -123,6 +123,10 @@ def _solve(planner_name: str, scenario_path: str, seed: int, budget: float,
     key = (planner_name, scenario_path, budget, settings)
     models_s = 0.0
     if key not in _planners:
+        for old in [k for k in _planners if k[0] == planner_name]:
+            # Trials come scenario by scenario: one planner of a kind at a time, or a sweep
+            # over many scenarios keeps every world (and rollout worker) it ever built.
+            _planners.pop(old).close()
         scenario = load_scenario(scenario_path)
         planner = make_planner(planner_name, scenario, SimPropagator,
                                planner_settings(budget, settings))

@@ -1,141 +1,247 @@
-"""Stack benchmark: N goals per scenario through the whole running stack, disturbance on.
+"""Stack benchmark: N goals per scenario through the whole running stack, disturbed, for the
+robust closed loop and the nominal one on the same disturbances.
 
     make bench-stack TRIALS=5 SCENARIOS=s1,s2,s3,s4,s5,s6
-    python -m poke_planner.tools.stack_benchmark --trials 5 --scenarios s1,s3 [--seed 0]
+    python -m poke_planner.tools.stack_benchmark --trials 20 --scenarios s1,random:20 \\
+        [--seed 0] [--configurations robust,nominal] [--disturbance full]
 
-Per scenario it starts one stack (`stack_session.running_stack`, no recorder) whose sim
-bridge runs as fast as possible (real_time_factor 0) with its disturbance enabled and seeded
-with `--seed`. Every trial resets the sim (/poke_sim/reset), which puts the object back at
-the start and draws the next friction and mass from the seeded stream, so trial k always
-meets the same disturbance; then it sends the scenario's goal and waits for the executor's
-terminal state. It prints progress, a Markdown table with the paper's PokeRRT numbers
-(SPEC §8) beside ours, and writes a CSV with one row per trial.
+Per scenario and configuration it starts one stack (`stack_session.running_stack`, no
+recorder) whose sim bridge runs as fast as possible (real_time_factor 0) with its disturbance
+seeded with `--seed`. Every trial resets the sim (/poke_sim/reset), which puts the object
+back at the start and draws the next friction and mass from the seeded stream, so trial k
+meets the same object in every configuration; then it sends the scenario's goal and waits
+for the executor's terminal state.
+
+Disturbance `full` (the default): per-run friction and mass (+-15 %), tracker noise, a
+friction field over the table (+-10 % over 20 cm) and 50 ms of tracker latency; `basic`:
+the per-run draws and the noise only. Configurations: `robust`, the stack as configured
+(the executor estimates the object, the planner checks its decisive pokes under
+robust_samples object samples); `nominal`, the same stack planning for the nominal object
+(estimate_object false, robust_samples 0). `random:COUNT[:SEED]` stands for generated
+scenarios (`tools.random_scenarios`), which get one trial each unless `--random-trials`.
+
+It prints progress, a Markdown table per configuration and scenario (success, task time,
+pokes, replans, failures by cause), the friction estimate's error after 1, 2 and 3 pokes
+against the run's drawn friction, and writes a CSV with one row per trial.
 """
 from __future__ import annotations
 
 import argparse
 import csv
+import math
 import statistics
 import sys
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
+import numpy as np
+
 from poke_interfaces_py.scenario import Scenario
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.validation import ContractError
+from poke_planner.tools import random_scenarios
+from poke_planner.tools.launcher import EXECUTOR, PLANNER, SIM_BRIDGE
 from poke_planner.tools.planner_benchmark import PAPER_POKES, PAPER_TASK_TIME, paper_value
 from poke_planner.tools.stack_client import StackError
 from poke_planner.tools.stack_session import (
-    GoalOutcome, interrupt_on_sigterm, run_goal, running_stack,
+    GoalOutcome, Overrides, interrupt_on_sigterm, run_goal, running_stack,
 )
+from poke_sim_bridge.disturbance import DisturbanceSettings, run_frictions
 
 STACK_ERROR = 'ERROR'
 """`GoalOutcome.state` of a trial that could not run because the stack failed."""
 
+DISTURBANCES = {
+    'full': {'friction_field': 0.1, 'friction_field_length_m': 0.2, 'pose_latency_s': 0.05},
+    'basic': {},
+}
+"""Departures from the sim bridge's default disturbance settings, by name."""
+
+CONFIGURATIONS: dict[str, Overrides] = {
+    'robust': {},
+    'nominal': {EXECUTOR: {'estimate_object': False}, PLANNER: {'robust_samples': 0}},
+}
+"""Parameter overrides of each configuration on top of the config/ files."""
+
 
 @dataclass(frozen=True)
 class Trial:
+    configuration: str
     scenario: str
     trial: int
     outcome: GoalOutcome
+    friction: float = math.nan  # the run's drawn object friction
 
 
 def log(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
 
 
-def run_scenario(scenario: Scenario, trials: int, seed: int, timeout: float,
+def disturbance_settings(name: str, seed: int) -> DisturbanceSettings:
+    return DisturbanceSettings(enabled=True, seed=seed, **DISTURBANCES[name])
+
+
+def run_scenario(scenario: Scenario, configuration: str, trials: int,
+                 disturbance: DisturbanceSettings, timeout: float,
                  log_dir: Path) -> list[Trial]:
-    """All trials of one scenario on one stack; trials the stack could not run are ERROR."""
+    """All trials of one scenario and configuration on one stack; trials the stack could not
+    run are ERROR."""
+    # Run 1 is the sim bridge's start; trial k follows reset k + 1.
+    frictions = run_frictions(scenario, disturbance, trials + 1)[1:]
+    sim = {f'disturbance.{f.name}': getattr(disturbance, f.name)
+           for f in fields(DisturbanceSettings)}
+    overrides = {**CONFIGURATIONS[configuration],
+                 SIM_BRIDGE: sim}
     done: list[Trial] = []
     try:
         with running_stack(scenario, log_dir, log, real_time_factor=0.0,
-                           disturbance_seed=seed) as client:
+                           overrides=overrides) as client:
             for k in range(trials):
-                prefix = f'[{scenario.name} trial {k + 1}/{trials}]'
+                prefix = f'[{configuration} {scenario.name} trial {k + 1}/{trials}]'
                 log(f'{prefix} {client.reset_sim()}')
-                outcome = run_goal(client, timeout,
-                                          lambda line: log(f'{prefix} {line}'))
+                outcome = run_goal(client, timeout, lambda line: log(f'{prefix} {line}'))
                 log(f'{prefix} {outcome.text()}')
-                done.append(Trial(scenario.name, k, outcome))
+                done.append(Trial(configuration, scenario.name, k, outcome, frictions[k]))
     except (StackError, ContractError) as exc:
-        log(f'[{scenario.name}] stack failed: {exc}')
+        log(f'[{configuration} {scenario.name}] stack failed: {exc}')
         reason = str(exc).splitlines()[0]
-        done += [Trial(scenario.name, k, GoalOutcome(STACK_ERROR, reason))
+        done += [Trial(configuration, scenario.name, k, GoalOutcome(STACK_ERROR, reason))
                  for k in range(len(done), trials)]
     return done
 
 
-def summary_table(trials: list[Trial], scenarios: list[str]) -> str:
-    """Markdown: per scenario success rate, then median task time, mean pokes and replans
-    of the successful trials, beside the paper's PokeRRT mean task time and pokes."""
-    lines = ['| scenario | success | median task s | mean pokes | mean replans | '
-             'paper PokeRRT task s | paper PokeRRT pokes |',
-             '|---|---|---|---|---|---|---|']
-    for scenario in scenarios:
-        cell = [t.outcome for t in trials if t.scenario == scenario]
-        if not cell:
-            continue
-        good = [o for o in cell if o.succeeded]
-        if good:
-            stats = (f'{statistics.median(o.task_time_s for o in good):.2f} | '
-                     f'{statistics.mean(o.pokes_executed for o in good):.2f} | '
-                     f'{statistics.mean(o.replans for o in good):.2f}')
-        else:
-            stats = '- | - | -'
-        lines.append(f'| {scenario} | {len(good) / len(cell):.2f} ({len(good)}/{len(cell)}) | '
-                     f'{stats} | {paper_value(PAPER_TASK_TIME, "pokerrt", scenario)} | '
-                     f'{paper_value(PAPER_POKES, "pokerrt", scenario)} |')
+def _median(values: Sequence[float]) -> str:
+    return f'{statistics.median(values):.2f}' if values else '-'
+
+
+def _row(label: str, cell: list[Trial], paper: tuple[str, str]) -> str:
+    good = [t.outcome for t in cell if t.outcome.succeeded]
+    times = [o.task_time_s for o in good]
+    causes = Counter(t.outcome.failure or t.outcome.state for t in cell
+                     if not t.outcome.succeeded)
+    failures = ', '.join(f'{cause} {n}' for cause, n in sorted(causes.items())) or '-'
+    planning = [t.outcome.initial_planning_s for t in cell
+                if not math.isnan(t.outcome.initial_planning_s)]
+    stats = (f'{_median(times)} | '
+             + (f'{np.percentile(times, 90):.2f}' if times else '-') + ' | '
+             + (f'{statistics.mean(o.pokes_executed for o in good):.2f} | '
+                f'{statistics.mean(o.replans for o in good):.2f}' if good else '- | -'))
+    return (f'| {label} | {len(good) / len(cell):.2f} ({len(good)}/{len(cell)}) | {stats} | '
+            f'{_median(planning)} | {failures} | {paper[0]} | {paper[1]} |')
+
+
+def summary_table(trials: list[Trial], configurations: list[str], scenarios: list[str],
+                  generated: set[str]) -> str:
+    """Markdown: per configuration and named scenario (and all generated ones together):
+    success, median and p90 task time, mean pokes and replans of the successes, median first
+    planning time, failures by cause, beside the paper's PokeRRT mean task time and pokes."""
+    lines = ['| configuration, scenario | success | median task s | p90 task s | mean pokes | '
+             'mean replans | median first plan s | failures | paper PokeRRT task s | '
+             'paper PokeRRT pokes |', '|---|---|---|---|---|---|---|---|---|---|']
+    for configuration in configurations:
+        for scenario in (s for s in scenarios if s not in generated):
+            cell = [t for t in trials if t.configuration == configuration
+                    and t.scenario == scenario]
+            if cell:
+                lines.append(_row(f'{configuration}, {scenario}', cell, (
+                    paper_value(PAPER_TASK_TIME, 'pokerrt', scenario),
+                    paper_value(PAPER_POKES, 'pokerrt', scenario))))
+        cell = [t for t in trials if t.configuration == configuration
+                and t.scenario in generated]
+        if cell:
+            label = f'{configuration}, generated ({len({t.scenario for t in cell})})'
+            lines.append(_row(label, cell, ('-', '-')))
+    return '\n'.join(lines)
+
+
+def estimation_table(trials: list[Trial], pokes: int = 3) -> str:
+    """Markdown: median (and p90) relative error of the executor's friction estimate after
+    1..`pokes` pokes against the run's drawn friction, over the trials that estimated."""
+    lines = ['| after pokes | trials | median relative error | p90 relative error |',
+             '|---|---|---|---|']
+    for k in range(1, pokes + 1):
+        errors = [abs(t.outcome.friction_after[k - 1] / t.friction - 1.0) for t in trials
+                  if len(t.outcome.friction_after) >= k
+                  and not math.isnan(t.outcome.friction_after[k - 1])]
+        if errors:
+            lines.append(f'| {k} | {len(errors)} | {statistics.median(errors):.3f} | '
+                         f'{np.percentile(errors, 90):.3f} |')
     return '\n'.join(lines)
 
 
 def write_csv(path: Path, trials: list[Trial]) -> None:
-    """One row per trial: scenario, trial, then every GoalOutcome field."""
+    """One row per trial: configuration, scenario, trial, drawn friction, then every
+    GoalOutcome field."""
     path.parent.mkdir(parents=True, exist_ok=True)
     columns = [f.name for f in fields(GoalOutcome)]
     with path.open('w', newline='') as handle:
         writer = csv.writer(handle)
-        writer.writerow(['scenario', 'trial', *columns, 'succeeded'])
+        writer.writerow(['configuration', 'scenario', 'trial', 'friction', *columns,
+                         'succeeded'])
         for t in trials:
             row = asdict(t.outcome)
-            writer.writerow([t.scenario, t.trial, *(row[c] for c in columns),
-                             t.outcome.succeeded])
+            writer.writerow([t.configuration, t.scenario, t.trial, t.friction,
+                             *(row[c] for c in columns), t.outcome.succeeded])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='stack_benchmark', description=__doc__.split('\n\n')[0])
     parser.add_argument('--trials', type=int, default=5, help='goals per scenario')
+    parser.add_argument('--random-trials', type=int, default=1,
+                        help='goals per generated scenario')
     parser.add_argument('--scenarios', default='s1,s2,s3,s4,s5,s6')
     parser.add_argument('--seed', type=int, default=0, help='seed of the sim disturbance')
+    parser.add_argument('--configurations', default='robust,nominal',
+                        help=f"comma-separated, of {', '.join(CONFIGURATIONS)}")
+    parser.add_argument('--disturbance', choices=sorted(DISTURBANCES), default='full')
     parser.add_argument('--timeout', type=float, default=900.0,
                         help='seconds per goal before it is cancelled; a backstop behind the '
                              "executor's own goal_timeout_s (default: 900)")
     parser.add_argument('--csv', type=Path, default=Path('bench_results/stack.csv'))
     parser.add_argument('--logs', type=Path, default=Path('bench_results/stack_logs'),
-                        help='node logs, one directory per scenario')
+                        help='node logs, one directory per configuration and scenario')
     args = parser.parse_args(argv)
+    configurations = args.configurations.split(',')
+    unknown = sorted(set(configurations) - set(CONFIGURATIONS))
+    if unknown:
+        parser.error(f"unknown configurations: {', '.join(unknown)}")
     try:
-        scenarios = [load_scenario(name) for name in args.scenarios.split(',')]
-    except ScenarioError as exc:
+        names = args.scenarios.split(',')
+        paths = random_scenarios.expand(names)
+        scenarios = [load_scenario(path) for path in paths]
+    except (ScenarioError, ValueError) as exc:
         parser.error(str(exc))
+    generated = {s.name for s, path in zip(scenarios, paths) if path not in names}
+    disturbance = disturbance_settings(args.disturbance, args.seed)
     interrupt_on_sigterm()
     trials: list[Trial] = []
     interrupted = False
     try:
         for scenario in scenarios:
-            trials += run_scenario(scenario, args.trials, args.seed, args.timeout,
-                                   args.logs / scenario.name)
+            count = args.random_trials if scenario.name in generated else args.trials
+            for configuration in configurations:
+                trials += run_scenario(scenario, configuration, count, disturbance,
+                                       args.timeout, args.logs / configuration / scenario.name)
     except KeyboardInterrupt:
         interrupted = True
         log('interrupted: reporting the trials done so far')
     write_csv(args.csv, trials)
-    print(f'\n## Stack benchmark: {args.trials} trials per scenario, disturbance seed '
-          f'{args.seed}, sim real_time_factor 0\n')
-    print(summary_table(trials, [s.name for s in scenarios]))
+    extras = ', '.join(f'{k} {v:g}' for k, v in DISTURBANCES[args.disturbance].items())
+    print(f'\n## Stack benchmark: {args.trials} trials per scenario, disturbance '
+          f'{args.disturbance} (friction and mass +-{disturbance.friction_sigma:.0%} per run, '
+          f'tracker noise {disturbance.pose_noise_m * 1000:g} mm'
+          + (f', {extras}' if extras else '') + f'), seed {args.seed}, sim real_time_factor 0\n')
+    print(summary_table(trials, configurations, [s.name for s in scenarios], generated))
+    estimating = [t for t in trials if t.configuration == 'robust']
+    if estimating:
+        print('\nFriction estimate (robust configuration) against the run\'s drawn friction:\n')
+        print(estimation_table(estimating))
     print('\nTask time = planning + execution (+ replanning) as the executor reports it; '
-          'times, pokes and replans are over successful trials. Paper columns: PokeRRT mean '
-          f'task time and mean pokes, SPEC §8. CSV: {args.csv}')
+          'times, pokes and replans are over successful trials; first plan = planning time '
+          'before the first poke. Failures by the executor\'s `failure` cause. Paper columns: '
+          f'PokeRRT mean task time and mean pokes, SPEC §8. CSV: {args.csv}')
     return 1 if interrupted else 0
 
 

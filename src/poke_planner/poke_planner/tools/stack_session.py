@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import signal
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -61,26 +61,33 @@ def params_file(package: str, name: str) -> Path:
                      'the workspace, or run from its top directory')
 
 
+Overrides = dict[str, dict[str, object]]
+"""Parameters by node name (SIM_BRIDGE, PLANNER, EXECUTOR) on top of the config/ files."""
+
+
 def stack_nodes(scenario: Scenario, real_time_factor: float,
                 disturbance_seed: int | None = None,
-                bag_dir: Path | None = None) -> list[NodeSpec]:
+                bag_dir: Path | None = None, overrides: Overrides | None = None) -> list[NodeSpec]:
     """The nodes of one stack in start order: the recorder (if `bag_dir`) first.
 
     Sim bridge and planner load the scenario's own file; the executor tests success against
     the scenario's goal tolerance. `disturbance_seed` not None enables the sim bridge's
-    disturbance with that seed.
+    disturbance with that seed; `overrides` adds or replaces parameters of any node.
     """
+    overrides = overrides or {}
     sim_parameters: dict[str, object] = {'scenario': scenario.source,
                                          'real_time_factor': float(real_time_factor)}
     if disturbance_seed is not None:
         sim_parameters.update({'disturbance.enabled': True, 'disturbance.seed': disturbance_seed})
     nodes = [
         NodeSpec('poke_sim_bridge', SIM_BRIDGE,
-                 [str(params_file('poke_sim_bridge', 'sim_bridge'))], sim_parameters),
+                 [str(params_file('poke_sim_bridge', 'sim_bridge'))],
+                 {**sim_parameters, **overrides.get(SIM_BRIDGE, {})}),
         NodeSpec('poke_planner', PLANNER, [str(params_file('poke_planner', 'planner'))],
-                 {'scenario': scenario.source}),
+                 {'scenario': scenario.source, **overrides.get(PLANNER, {})}),
         NodeSpec('poke_planner', EXECUTOR, [str(params_file('poke_planner', 'executor'))],
-                 {'goal_tolerance': float(scenario.goal.tolerance)}),
+                 {'goal_tolerance': float(scenario.goal.tolerance),
+                  **overrides.get(EXECUTOR, {})}),
     ]
     if bag_dir is not None:
         nodes.insert(0, NodeSpec('poke_planner', RECORDER, parameters={'output': str(bag_dir)}))
@@ -105,12 +112,24 @@ class GoalOutcome:
     position_error_m: float = math.nan
     goal_distance_m: float = math.nan
     wall_time_s: float = math.nan
+    failure: str = ''  # FailureCause value of a FAILED goal
+    initial_planning_s: float = math.nan  # planning time before the first poke
+    friction_after: tuple[float, ...] = ()  # friction_estimate after poke 1, 2, ...
 
     @classmethod
-    def from_status(cls, status: Status, wall_time_s: float) -> GoalOutcome:
-        """The outcome a status reports; task time is planning + execution if not given."""
+    def from_status(cls, status: Status, wall_time_s: float,
+                    history: Sequence[Status] = ()) -> GoalOutcome:
+        """The outcome a status reports; task time is planning + execution if not given.
+        `history`, the goal's statuses up to it, gives the first plan's time and the friction
+        estimate after every poke."""
         planning = float_value(status, 'planning_time_s')
         execution = float_value(status, 'execution_time_s')
+        executing = next((s for s in history if s.message == ExecutorState.EXECUTING.value), None)
+        after: dict[int, float] = {}
+        for earlier in history:
+            pokes = int_value(earlier, 'pokes_executed')
+            if pokes > 0 and pokes not in after:
+                after[pokes] = _optional_float(earlier, 'friction_estimate', math.nan)
         return cls(state=status.message, reason=status.values.get('reason', ''),
                    pokes_executed=int_value(status, 'pokes_executed'),
                    replans=int_value(status, 'replans'), planning_time_s=planning,
@@ -118,7 +137,10 @@ class GoalOutcome:
                    task_time_s=_optional_float(status, 'task_time_s', planning + execution),
                    position_error_m=float_value(status, 'position_error_m'),
                    goal_distance_m=_optional_float(status, 'goal_distance_m', math.nan),
-                   wall_time_s=wall_time_s)
+                   wall_time_s=wall_time_s, failure=status.values.get('failure', ''),
+                   initial_planning_s=(float_value(executing, 'planning_time_s')
+                                       if executing is not None else math.nan),
+                   friction_after=tuple(after[k] for k in sorted(after)))
 
     @property
     def succeeded(self) -> bool:
@@ -185,7 +207,7 @@ def run_goal(client: StackClient, timeout: float, report: Report) -> GoalOutcome
             report(_progress_line(now - start, status))
             last_line, latest = now, status
             if executor_state(status).is_terminal:
-                return GoalOutcome.from_status(status, now - start)
+                return GoalOutcome.from_status(status, now - start, about)
         reported = len(about)
         if latest is None and now - sent >= GOAL_RETRY_S:
             client.goal_pub.publish(msg)
@@ -236,8 +258,8 @@ def _signals_ignored() -> Iterator[None]:
 
 @contextmanager
 def running_stack(scenario: Scenario, log_dir: Path, report: Report, *, real_time_factor: float,
-                  disturbance_seed: int | None = None,
-                  bag_dir: Path | None = None) -> Iterator[StackClient]:
+                  disturbance_seed: int | None = None, bag_dir: Path | None = None,
+                  overrides: Overrides | None = None) -> Iterator[StackClient]:
     """The stack of `scenario` (see `stack_nodes`), up and with a client, for a `with` block.
 
     Node logs go to `log_dir`. On exit, normal or not, the recorder is stopped first, then
@@ -246,7 +268,7 @@ def running_stack(scenario: Scenario, log_dir: Path, report: Report, *, real_tim
     stack = Stack(log_dir)
     client: StackClient | None = None
     try:
-        for spec in stack_nodes(scenario, real_time_factor, disturbance_seed, bag_dir):
+        for spec in stack_nodes(scenario, real_time_factor, disturbance_seed, bag_dir, overrides):
             try:
                 stack.start(spec)
             except FileNotFoundError as exc:  # an executable that was not built

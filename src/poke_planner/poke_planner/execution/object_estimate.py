@@ -1,0 +1,139 @@
+"""The object's friction and mass, learnt from the pokes the arm has executed.
+
+The planner's forward model needs the object's friction and mass, which a lab never knows
+exactly. After every executed poke, `ObjectEstimator` re-simulates that poke (as sent, from
+the pose the object was observed at) under each candidate of a grid of (friction, mass)
+around the nominal object, and weighs the candidate by how well it explains where the
+object was observed to come to rest: a Gaussian in the position and yaw errors, wide enough
+for the tracker noise at both ends of the poke and the simulator's own scatter. The grid
+starts from a Gaussian prior around nominal, so one poke moves the estimate only as far as
+it is informative. The posterior's mean and standard deviation are the estimate.
+
+A slide's length depends on friction much more than on mass (the arm drives the strike at a
+set speed whatever the object weighs), so expect the mass estimate to stay near its prior.
+
+The simulator is reached only through a `Propagator` whose object dynamics can be set.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from poke_interfaces_py.domain import PlanarPose, PokeAction, wrap_angle
+from poke_interfaces_py.settings import check_settings, setting
+from poke_planner.planning.propagator import Propagator
+
+
+@dataclass(frozen=True)
+class EstimatorSettings:
+    """The grid of candidate objects, the prior over it and the observation noise."""
+
+    friction_span: float = setting(
+        0.6, 'candidate frictions span nominal x (1 +- this)', 0.0, 0.9)
+    friction_steps: int = setting(25, 'candidate frictions on that span', 1, 201)
+    mass_span: float = setting(0.4, 'candidate masses span nominal x (1 +- this)', 0.0, 0.9)
+    mass_steps: int = setting(3, 'candidate masses on that span', 1, 51)
+    prior_sigma: float = setting(
+        0.3, 'relative standard deviation of the prior around the nominal friction and mass',
+        0.01, 10.0)
+    position_sigma_m: float = setting(
+        0.01, 'spread (m) of an observed resting position around the simulated one',
+        0.0001, 1.0)
+    yaw_sigma_rad: float = setting(
+        0.08, 'spread (rad) of an observed resting yaw around the simulated one', 0.001, 3.2)
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+
+
+@dataclass(frozen=True)
+class ObjectEstimate:
+    """Posterior mean and standard deviation of the object's friction and mass (absolute),
+    after `pokes` informative pokes."""
+
+    friction: float
+    friction_std: float
+    mass: float
+    mass_std: float
+    pokes: int = 0
+
+    def status_values(self) -> dict[str, float]:
+        """The executor status keys (SPEC §5)."""
+        return {'friction_estimate': self.friction, 'friction_estimate_std': self.friction_std,
+                'mass_estimate': self.mass, 'mass_estimate_std': self.mass_std}
+
+
+class ObjectEstimator:
+    """A grid posterior over the object's (friction, mass), updated poke by poke."""
+
+    def __init__(self, friction: float, mass: float, propagator: Propagator,
+                 settings: EstimatorSettings = EstimatorSettings()) -> None:
+        self.settings = settings
+        self.nominal = (friction, mass)
+        self._propagator = propagator
+        s = settings
+        friction_scales = np.linspace(1.0 - s.friction_span, 1.0 + s.friction_span,
+                                      s.friction_steps)
+        mass_scales = np.linspace(1.0 - s.mass_span, 1.0 + s.mass_span, s.mass_steps)
+        f, m = np.meshgrid(friction_scales, mass_scales, indexing='ij')
+        self._frictions, self._masses = (friction * f).ravel(), (mass * m).ravel()
+        self._prior = -0.5 * (((f - 1.0) ** 2 + (m - 1.0) ** 2) / s.prior_sigma ** 2).ravel()
+        self._log_posterior = self._prior.copy()
+        self._pokes = 0
+
+    def reset(self) -> ObjectEstimate:
+        """Forget the pokes seen so far (a new goal: the object may have been swapped)."""
+        self._log_posterior, self._pokes = self._prior.copy(), 0
+        return self.estimate()
+
+    def estimate(self) -> ObjectEstimate:
+        weights = self._weights()
+        friction = float(weights @ self._frictions)
+        mass = float(weights @ self._masses)
+        return ObjectEstimate(
+            friction, math.sqrt(max(0.0, float(weights @ self._frictions ** 2) - friction ** 2)),
+            mass, math.sqrt(max(0.0, float(weights @ self._masses ** 2) - mass ** 2)),
+            self._pokes)
+
+    def planning_model(self, step: float) -> dict[str, float]:
+        """What the planner is given (planner_node's parameters, SPEC §5): the estimated
+        friction and mass rounded to multiples of `step` times nominal, and their spread. A
+        planner's object models (PokeRRT*'s data set) are built per object and cached, so
+        values on a coarse lattice are reused from goal to goal instead of rebuilt for every
+        small change of the estimate."""
+        estimate = self.estimate()
+        friction, mass = (nominal * step * round(value / (nominal * step)) for value, nominal
+                          in zip((estimate.friction, estimate.mass), self.nominal))
+        return {'object_friction': friction, 'object_mass': mass,
+                'object_friction_std': estimate.friction_std,
+                'object_mass_std': estimate.mass_std}
+
+    def update(self, start: PlanarPose, action: PokeAction,
+               observed: PlanarPose) -> ObjectEstimate:
+        """Weigh every candidate by how well it explains `action` from `start` ending at rest at
+        `observed`. A poke the model cannot simulate from `start` (its arm cannot make it
+        there, or every candidate loses the object) teaches nothing and is ignored."""
+        s = self.settings
+        log_likelihood = np.full(len(self._frictions), -np.inf)
+        for i, (friction, mass) in enumerate(zip(self._frictions, self._masses)):
+            self._propagator.set_object_dynamics(float(friction), float(mass))
+            outcome = self._propagator.propagate(start, action)
+            if not outcome.ok:
+                continue
+            end = outcome.final_pose
+            position = math.hypot(end.x - observed.x, end.y - observed.y)
+            yaw = wrap_angle(end.yaw - observed.yaw)
+            log_likelihood[i] = -0.5 * ((position / s.position_sigma_m) ** 2
+                                        + (yaw / s.yaw_sigma_rad) ** 2)
+        if np.isfinite(log_likelihood).any():
+            self._log_posterior = self._log_posterior + log_likelihood
+            self._pokes += 1
+        return self.estimate()
+
+    def _weights(self) -> np.ndarray:
+        finite = np.isfinite(self._log_posterior)
+        weights = np.zeros_like(self._log_posterior)
+        weights[finite] = np.exp(self._log_posterior[finite] - self._log_posterior[finite].max())
+        return weights / weights.sum()
