@@ -50,10 +50,11 @@ executor_node:
     # the object was swapped between goals. The estimate and its spread are in the status
     # (friction_estimate, mass_estimate, *_std). false: the planner keeps the nominal object.
     estimate_object: true
-    # The planner gets the estimate rounded to multiples of this fraction of nominal (2.5 %):
-    # PokeRRT* builds a data set per object (2-3 s, cached), so a lattice of values is
-    # reused from replan to replan and goal to goal instead of rebuilt for every change.
-    model_step: 0.025
+    # The planner gets the estimate rounded to multiples of this fraction of nominal (5 %):
+    # PokeRRT* builds a data set and goal maps per object (2-3 s; the data set is cached), so
+    # a lattice of values is reused from replan to replan and goal to goal instead of rebuilt
+    # for every change of the estimate.
+    model_step: 0.05
     estimation:
       # Candidate frictions: nominal x [0.4, 1.6] in 25 steps (5 %), wide enough for the
       # sim bridge's disturbance at 30 % sigma (draws within 2 sigma); at [0.6, 1.4] an object

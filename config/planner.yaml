@@ -116,6 +116,11 @@ planner_node:
     robust_samples: 8
     # Fraction of the samples in which the last poke must land in the goal region.
     robust_fraction: 0.9
+    # A plan's last poke that comes after other pokes is checked under at most this relative
+    # spread (5 %), not today's: the executor learns the object from the earlier pokes (its
+    # friction estimate was within 1-3 % after two S1 pokes in 6 of 8 noisy trials). Under
+    # the prior's +-30 % no last poke into S6's goal, beyond the reach, would pass.
+    robust_learnt_spread: 0.05
 
     # --- PokeRRT* only ---------------------------------------------------------------------
     # Random pokes simulated for the displacement data set (rewiring radius and delta-q
@@ -173,3 +178,7 @@ planner_node:
     # (44/50 either way, median 1.29 s against 1.25 s), and S6 went from 0.69 s and 4.05
     # pokes to 0.97 s and 5.00 pokes. No gain on the tables nobody tuned for: 0 stays.
     rewire_yaw_weight: 0.0
+    # ... but a search that fills max_nodes without a plan (how 030 and 045 failed at 0,
+    # after about 36 s) starts over with this weight for the time left. 0.1: the weight that
+    # crossed those dividers. Equal to rewire_yaw_weight: no second search.
+    retry_rewire_yaw_weight: 0.1

@@ -10,7 +10,7 @@ from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.planning import make_planner
 from poke_planner.planning.problem import PlanningProblem
 from poke_planner.planning.robustness import (
-    TRUNCATION, ObjectUncertainty, OutcomeCheck, dynamics_samples,
+    TRUNCATION, ObjectSamples, ObjectUncertainty, OutcomeCheck, learnt,
 )
 from poke_planner.planning.rollouts import Rollouts
 from poke_planner.planning.settings import PlannerSettings
@@ -24,13 +24,18 @@ SPREAD = ObjectUncertainty(0.15 * NOMINAL.friction, 0.15 * NOMINAL.mass)
 
 
 def test_samples_are_seeded_within_their_truncation_and_absent_without_spread():
-    first = dynamics_samples(0.3, 0.1, SPREAD, 50, np.random.default_rng(3))
-    assert first == dynamics_samples(0.3, 0.1, SPREAD, 50, np.random.default_rng(3))
-    assert all(abs(f - 0.3) <= TRUNCATION * SPREAD.friction_std + 1e-12
-               and abs(m - 0.1) <= TRUNCATION * SPREAD.mass_std + 1e-12 for f, m in first)
+    draws = ObjectSamples.draw(50, np.random.default_rng(3))
+    assert draws == ObjectSamples.draw(50, np.random.default_rng(3))
+    spread = ObjectUncertainty(0.045, 0.015)
+    first = draws.around(0.3, 0.1, spread)
+    assert all(abs(f - 0.3) <= TRUNCATION * spread.friction_std + 1e-12
+               and abs(m - 0.1) <= TRUNCATION * spread.mass_std + 1e-12 for f, m in first)
     assert len({f for f, _ in first}) == 50
-    assert dynamics_samples(0.3, 0.1, SPREAD, 0, np.random.default_rng(3)) == []
-    assert dynamics_samples(0.3, 0.1, ObjectUncertainty(), 8, np.random.default_rng(3)) == []
+    # The same objects under a narrower spread: every sample moves towards the estimate.
+    narrow = draws.around(0.3, 0.1, learnt(0.3, 0.1, spread, 0.05))
+    assert all(abs(n[0] - 0.3) <= abs(w[0] - 0.3) + 1e-12 for n, w in zip(narrow, first))
+    assert ObjectSamples.draw(0, np.random.default_rng(3)).around(0.3, 0.1, spread) == []
+    assert draws.around(0.3, 0.1, ObjectUncertainty()) == []
 
 
 @pytest.fixture(scope='module')
@@ -44,25 +49,27 @@ def test_a_landing_at_the_edge_of_the_goal_region_is_not_robust_one_in_its_middl
     start = NOMINAL.start
     action = face_poke(start, NOMINAL.size, 2, 0.7, 0.03, NOMINAL.half_height)
     landing = next(rollouts.outcomes([(start, action)])).final_pose
-    samples = dynamics_samples(NOMINAL.friction, NOMINAL.mass, SPREAD, 16,
-                               np.random.default_rng(0))
+    samples = ObjectSamples.draw(16, np.random.default_rng(0)).around(NOMINAL.friction,
+                                                                      NOMINAL.mass, SPREAD)
     base = (S1.poking_robot.base[0], S1.poking_robot.base[1])
 
     def check(goal: GoalRegion) -> OutcomeCheck:
-        return OutcomeCheck(rollouts, goal, samples, 0.9, base, reach=0.9)
+        return OutcomeCheck(rollouts, goal, samples, [], 0.9, base, reach=0.9)
 
     middle = check(GoalRegion((landing.x, landing.y), 0.05))
-    assert middle.reaches_goal(start, action, landing) and middle.success(start, action) >= 0.9
+    assert middle.reaches_goal(start, action, landing, first=True)
+    assert middle.success(start, action, first=True) >= 0.9
     # 4.5 cm short of the landing along the slide: nominally inside, but a slipperier box
     # slides out of the far side.
     edge_goal = GoalRegion((landing.x - 0.045, landing.y), 0.05)
     edge = check(edge_goal)
     assert edge_goal.contains(landing)
-    assert edge.success(start, action) < 0.9 and not edge.reaches_goal(start, action, landing)
+    assert edge.success(start, action, first=True) < 0.9
+    assert not edge.reaches_goal(start, action, landing, first=True)
     assert edge.checked_pokes == 1
-    nominal = OutcomeCheck(rollouts, edge_goal, [], 0.9, base, reach=0.9)
-    assert nominal.reaches_goal(start, action, landing)
-    assert math.isnan(nominal.success(start, action)) and nominal.checked_pokes == 0
+    # The same poke after others: no samples of the learnt spread given, so nominal.
+    assert edge.reaches_goal(start, action, landing, first=False)
+    assert math.isnan(edge.success(start, action, first=False)) and edge.checked_pokes == 1
 
 
 @pytest.mark.parametrize('name', ['pokerrt', 'pokerrt_star'])

@@ -34,7 +34,7 @@ class EstimatorSettings:
         0.6, 'candidate frictions span nominal x (1 +- this)', 0.0, 0.9)
     friction_steps: int = setting(25, 'candidate frictions on that span', 1, 201)
     mass_span: float = setting(0.4, 'candidate masses span nominal x (1 +- this)', 0.0, 0.9)
-    mass_steps: int = setting(3, 'candidate masses on that span', 1, 51)
+    mass_steps: int = setting(1, 'candidate masses on that span', 1, 51)
     prior_sigma: float = setting(
         0.3, 'relative standard deviation of the prior around the nominal friction and mass',
         0.01, 10.0)
@@ -74,9 +74,8 @@ class ObjectEstimator:
         self.nominal = (friction, mass)
         self._propagator = propagator
         s = settings
-        friction_scales = np.linspace(1.0 - s.friction_span, 1.0 + s.friction_span,
-                                      s.friction_steps)
-        mass_scales = np.linspace(1.0 - s.mass_span, 1.0 + s.mass_span, s.mass_steps)
+        friction_scales = _scales(s.friction_span, s.friction_steps)
+        mass_scales = _scales(s.mass_span, s.mass_steps)
         f, m = np.meshgrid(friction_scales, mass_scales, indexing='ij')
         self._frictions, self._masses = (friction * f).ravel(), (mass * m).ravel()
         self._prior = -0.5 * (((f - 1.0) ** 2 + (m - 1.0) ** 2) / s.prior_sigma ** 2).ravel()
@@ -137,3 +136,8 @@ class ObjectEstimator:
         weights = np.zeros_like(self._log_posterior)
         weights[finite] = np.exp(self._log_posterior[finite] - self._log_posterior[finite].max())
         return weights / weights.sum()
+
+
+def _scales(span: float, steps: int) -> np.ndarray:
+    """`steps` factors evenly over 1 +- `span` (just 1 for a single step: the nominal value)."""
+    return np.linspace(1.0 - span, 1.0 + span, steps) if steps > 1 else np.ones(1)

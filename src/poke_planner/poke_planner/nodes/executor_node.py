@@ -141,7 +141,7 @@ class ExecutorParameters:
         True, "learn the object's friction and mass from every executed poke and plan with "
         'the estimate (false: plan with the nominal object)')
     model_step: float = setting(
-        0.025, 'the estimate is rounded to multiples of this fraction of nominal before the '
+        0.05, 'the estimate is rounded to multiples of this fraction of nominal before the '
         "planner gets it (reuses the planner's per-object models)", 0.001, 1.0)
 
     @property

@@ -16,7 +16,9 @@ from poke_interfaces_py.domain import PlanarPose, PlanResult
 from poke_interfaces_py.scenario import Scenario
 from poke_planner.planning.problem import PlanningProblem, PlanningResult, PlanningStats, Termination
 from poke_planner.planning.propagator import PropagatorFactory
-from poke_planner.planning.robustness import ObjectUncertainty, OutcomeCheck, dynamics_samples
+from poke_planner.planning.robustness import (
+    ObjectSamples, ObjectUncertainty, OutcomeCheck, learnt,
+)
 from poke_planner.planning.rollouts import Rollouts
 from poke_planner.planning.settings import PlannerSettings
 from poke_planner.planning.validity import PoseValidity
@@ -39,7 +41,8 @@ class Planner(abc.ABC):
         self.propagators = propagators
         self.rollouts = Rollouts(propagators, scenario, settings.rollout_workers)
         self.uncertainty = ObjectUncertainty()
-        self.outcome_check = self._outcome_check(PlanningProblem.from_scenario(scenario), [])
+        self.outcome_check = self._outcome_check(PlanningProblem.from_scenario(scenario),
+                                                 ObjectSamples())
         self.validity = PoseValidity(scenario, settings.obstacle_clearance)
         # A start is where the object really rests: it may touch an obstacle it grazed, so
         # only overlaps deeper than the contact tolerance make it invalid.
@@ -86,23 +89,26 @@ class Planner(abc.ABC):
             return PlanningResult(status, reason, stats=PlanningStats(termination.elapsed()),
                                   unmovable=self.out_of_reach(problem.start))
         seed = self.settings.seed if seed is None else seed
-        object_ = self.scenario.object
-        samples = dynamics_samples(object_.friction, object_.mass, self.uncertainty,
-                                   self.settings.robust_samples,
-                                   np.random.default_rng([seed, SAMPLES_STREAM]))
+        samples = ObjectSamples.draw(self.settings.robust_samples,
+                                     np.random.default_rng([seed, SAMPLES_STREAM]))
         self.outcome_check = self._outcome_check(problem, samples)
         result = self._solve(problem, termination, np.random.default_rng(seed))
         if result.plan is not None:
             result.stats.predicted_success = self.outcome_check.success(
-                result.plan.poses[-2], result.plan.actions[-1])
+                result.plan.poses[-2], result.plan.actions[-1], result.plan.num_pokes == 1)
         result.stats.robustness_pokes = self.outcome_check.checked_pokes
         result.stats.planning_time_s = termination.elapsed()
         return result
 
-    def _outcome_check(self, problem: PlanningProblem, samples: list) -> OutcomeCheck:
-        base = self.scenario.poking_robot.base
-        return OutcomeCheck(self.rollouts, problem.goal, samples, self.settings.robust_fraction,
-                            (base[0], base[1]), self.reach)
+    def _outcome_check(self, problem: PlanningProblem, samples: ObjectSamples) -> OutcomeCheck:
+        """The robustness checks of one request (see `robustness`)."""
+        base, object_ = self.scenario.poking_robot.base, self.scenario.object
+        friction, mass = object_.friction, object_.mass
+        later = learnt(friction, mass, self.uncertainty, self.settings.robust_learnt_spread)
+        return OutcomeCheck(self.rollouts, problem.goal,
+                            samples.around(friction, mass, self.uncertainty),
+                            samples.around(friction, mass, later),
+                            self.settings.robust_fraction, (base[0], base[1]), self.reach)
 
     @abc.abstractmethod
     def _solve(self, problem: PlanningProblem, termination: Termination,

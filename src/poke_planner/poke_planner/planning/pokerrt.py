@@ -83,7 +83,7 @@ class PokeRRT(Planner):
         """Whether tree node `node` counts as reaching the goal (robustly, with samples)."""
         child = tree.nodes[node]
         return child.parent >= 0 and self.outcome_check.reaches_goal(
-            tree.nodes[child.parent].pose, child.action, child.pose)
+            tree.nodes[child.parent].pose, child.action, child.pose, child.pokes == 1)
 
     def candidate_actions(self, pose: PlanarPose, target: PlanarPose,
                           rng: np.random.Generator) -> list[PokeAction]:
@@ -132,7 +132,7 @@ class PokeRRT(Planner):
             pose = outcome.final_pose
             if not self.usable(start, action, pose):
                 continue
-            if self.outcome_check.reaches_goal(start, action, pose):
+            if self.outcome_check.reaches_goal(start, action, pose, tree.nodes[near].pokes == 0):
                 best = (-1.0, pose, action)
                 break
             d = score(pose)

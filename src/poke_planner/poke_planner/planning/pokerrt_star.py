@@ -21,6 +21,10 @@ start), returning the plan with the fewest pokes. What it adds:
   random poke are never extended (branch and bound, with the obstacle-aware distance left).
 Departure from the journal, on purpose: kinodynamic edges cannot be reconnected exactly, so
 "rewiring" prunes dominated nodes instead of re-parenting them (the idea of SST's witnesses).
+Pruning by position alone (the default) can prune the one pose aligned with a divider's
+tunnel in favour of a misaligned one with fewer pokes: a search that fills its node limit
+without a plan starts over, for the time left, pruning by position and yaw
+(`retry_rewire_yaw_weight`).
 The plan returned never has more pokes than the tree's first solution (`initial_pokes`).
 """
 from __future__ import annotations
@@ -78,6 +82,7 @@ class _Search:
     pokes_to_go: PokesToGoMap
     rng: np.random.Generator
     stats: PlanningStats
+    rewire_yaw_weight: float = 0.0
     goal_nodes: list[int] = field(default_factory=list)
     best: float = math.inf  # pokes of the best plan found so far
     proposals: dict[int, _Proposals] = field(default_factory=dict)
@@ -145,10 +150,17 @@ class PokeRRTStar(PokeRRT):
     def _solve(self, problem: PlanningProblem, termination: Termination,
                rng: np.random.Generator) -> PlanningResult:
         field_, pokes_to_go = self.goal_maps(problem.goal)
-        search = _Search(problem, termination, PokeTree(problem.start, self.settings.yaw_weight),
-                         field_, pokes_to_go, rng, PlanningStats())
-        searching = termination.elapsed()
-        self.improve(search, deadline=math.inf, stop_at_goal=True)
+        stats = PlanningStats()
+        for yaw_weight in dict.fromkeys((self.settings.rewire_yaw_weight,
+                                         self.settings.retry_rewire_yaw_weight)):
+            search = _Search(problem, termination,
+                             PokeTree(problem.start, self.settings.yaw_weight), field_,
+                             pokes_to_go, rng, stats, rewire_yaw_weight=yaw_weight)
+            searching = termination.elapsed()
+            self.improve(search, deadline=math.inf, stop_at_goal=True)
+            if search.goal_nodes or not termination.should_stop(len(search.tree)) or \
+                    termination.out_of_time():
+                break  # a plan, a tree that cannot grow, or no time: no second search
         if search.goal_nodes:
             search.stats.initial_pokes = int(search.best)
             start = problem.start
@@ -246,7 +258,7 @@ class PokeRRTStar(PokeRRT):
         """Rewire around node `new`; False if it is dominated and was deactivated (a node in
         the goal region is always kept)."""
         radius = self.settings.rewire_radius_fraction * self.dataset.mean_displacement
-        return (self.rewire(search.tree, new, radius, self.settings.rewire_yaw_weight)
+        return (self.rewire(search.tree, new, radius, search.rewire_yaw_weight)
                 or search.problem.goal.contains(search.tree.nodes[new].pose))
 
     def choose_parent(self, search: _Search, target: PlanarPose, is_goal: bool) -> int | None:

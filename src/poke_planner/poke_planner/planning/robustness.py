@@ -6,7 +6,10 @@ of the object drawn from that spread (the same K for a whole request: common ran
 numbers, so two pokes are compared under the same objects):
 - a poke that lands in the goal region counts as reaching it only if it does so in at least
   `robust_fraction` of the samples (the plan's `predicted_success` is that fraction for its
-  last poke);
+  last poke). A last poke that comes after others is checked under the spread the executor
+  will have left by then, at most `learnt_spread` of the estimate (it learns the object from
+  every poke: within about 5 % after two), not under today's: planned under a prior of
+  +-30 %, no last poke into S6's goal beyond the reach would ever pass;
 - a poke that leaves the object near or beyond robot 1's reach is kept only if, in at least
   that fraction of the samples, the object stays where a poke can still move it or lands in
   the goal region: otherwise a slightly slipperier object ends beyond reach, short of the
@@ -42,69 +45,94 @@ class ObjectUncertainty:
     mass_std: float = 0.0
 
 
-def dynamics_samples(friction: float, mass: float, uncertainty: ObjectUncertainty, count: int,
-                     rng: np.random.Generator) -> list[Dynamics]:
-    """`count` (friction, mass) drawn around the estimate, truncated to ±TRUNCATION sigma; none
-    if there is no spread to sample."""
-    if count == 0 or (uncertainty.friction_std == 0.0 and uncertainty.mass_std == 0.0):
-        return []
-    return [(_truncated(rng, friction, uncertainty.friction_std),
-             _truncated(rng, mass, uncertainty.mass_std)) for _ in range(count)]
+@dataclass(frozen=True)
+class ObjectSamples:
+    """K standard-normal draws (truncated to ±TRUNCATION) per dynamic quantity: objects are
+    these draws scaled by a spread, so that samples of two spreads are the same objects."""
+
+    friction_z: tuple[float, ...] = ()
+    mass_z: tuple[float, ...] = ()
+
+    @classmethod
+    def draw(cls, count: int, rng: np.random.Generator) -> ObjectSamples:
+        return cls(tuple(_truncated_unit(rng) for _ in range(count)),
+                   tuple(_truncated_unit(rng) for _ in range(count)))
+
+    def around(self, friction: float, mass: float,
+               uncertainty: ObjectUncertainty) -> list[Dynamics]:
+        """The samples around the estimate with this spread; none if there is no spread."""
+        if uncertainty.friction_std == 0.0 and uncertainty.mass_std == 0.0:
+            return []
+        return [(max(MIN_SCALE * friction, friction + zf * uncertainty.friction_std),
+                 max(MIN_SCALE * mass, mass + zm * uncertainty.mass_std))
+                for zf, zm in zip(self.friction_z, self.mass_z)]
 
 
-def _truncated(rng: np.random.Generator, mean: float, sigma: float) -> float:
-    low = max(MIN_SCALE * mean, mean - TRUNCATION * sigma)
-    high = mean + TRUNCATION * sigma
+def _truncated_unit(rng: np.random.Generator) -> float:
     while True:
-        value = float(rng.normal(mean, sigma))
-        if low <= value <= high:
+        value = float(rng.standard_normal())
+        if abs(value) <= TRUNCATION:
             return value
+
+
+def learnt(friction: float, mass: float, uncertainty: ObjectUncertainty,
+           spread: float) -> ObjectUncertainty:
+    """`uncertainty`, but at most `spread` of the estimate (what learning will leave)."""
+    return ObjectUncertainty(min(uncertainty.friction_std, spread * friction),
+                             min(uncertainty.mass_std, spread * mass))
 
 
 class OutcomeCheck:
     """One request's robustness checks (see the module docstring)."""
 
-    def __init__(self, rollouts: Rollouts, goal: GoalRegion, samples: list[Dynamics],
-                 fraction: float, base: tuple[float, float], reach: float) -> None:
-        self._rollouts, self._goal, self._samples = rollouts, goal, samples
+    def __init__(self, rollouts: Rollouts, goal: GoalRegion, now: list[Dynamics],
+                 later: list[Dynamics], fraction: float, base: tuple[float, float],
+                 reach: float) -> None:
+        """`now`: samples for a plan's first poke; `later`: for the pokes after it."""
+        self._rollouts, self._goal, self._samples = rollouts, goal, (now, later)
         self._fraction, self._base, self._reach = fraction, base, reach
-        self._outcomes: dict[tuple[PlanarPose, PokeAction], list[PlanarPose | None]] = {}
+        self._outcomes: dict[tuple[PlanarPose, PokeAction, bool],
+                             list[PlanarPose | None]] = {}
         self.checked_pokes = 0
 
-    def reaches_goal(self, start: PlanarPose, action: PokeAction, pose: PlanarPose) -> bool:
-        """Whether the poke `action` from `start`, nominally resting at `pose`, counts as
-        reaching the goal region."""
+    def reaches_goal(self, start: PlanarPose, action: PokeAction, pose: PlanarPose,
+                     first: bool) -> bool:
+        """Whether the poke `action` from `start` (the plan's `first` poke or a later one),
+        nominally resting at `pose`, counts as reaching the goal region."""
         if not self._goal.contains(pose):
             return False
-        return not self._samples or self.success(start, action) >= self._fraction
+        return not self._samples[not first] or self.success(start, action, first) >= \
+            self._fraction
 
     def keeps_within_reach(self, start: PlanarPose, action: PokeAction,
                            pose: PlanarPose) -> bool:
         """Whether the poke leaves the object where a further poke can act (or in the goal)
-        under enough of the samples; only poses near the edge of the reach are simulated."""
-        if not self._samples or self._within(pose, self._reach - REACH_MARGIN):
+        under enough of the samples of today's spread; only poses near the edge of the reach
+        are simulated."""
+        if not self._samples[0] or self._within(pose, self._reach - REACH_MARGIN):
             return True
-        ends = self._sampled(start, action)
+        ends = self._sampled(start, action, True)
         kept = sum(end is not None and (self._within(end, self._reach)
                                          or self._goal.contains(end)) for end in ends)
         return kept >= self._fraction * len(ends)
 
-    def success(self, start: PlanarPose, action: PokeAction) -> float:
+    def success(self, start: PlanarPose, action: PokeAction, first: bool) -> float:
         """Fraction of the samples in which the poke ends in the goal region (NaN without
         samples: not checked)."""
-        if not self._samples:
+        if not self._samples[not first]:
             return math.nan
-        ends = self._sampled(start, action)
+        ends = self._sampled(start, action, first)
         return sum(end is not None and self._goal.contains(end) for end in ends) / len(ends)
 
     def _within(self, pose: PlanarPose, reach: float) -> bool:
         return math.hypot(pose.x - self._base[0], pose.y - self._base[1]) <= reach
 
-    def _sampled(self, start: PlanarPose, action: PokeAction) -> list[PlanarPose | None]:
+    def _sampled(self, start: PlanarPose, action: PokeAction,
+                 first: bool) -> list[PlanarPose | None]:
         """The poke's resting pose under every sample (None where the object was lost)."""
-        key = (start, action)
+        key = (start, action, first)
         if key not in self._outcomes:
-            outcomes = self._rollouts.outcomes_under(start, action, self._samples)
+            outcomes = self._rollouts.outcomes_under(start, action, self._samples[not first])
             self._outcomes[key] = [o.final_pose if o.ok else None for o in outcomes]
             self.checked_pokes += 1
         return self._outcomes[key]

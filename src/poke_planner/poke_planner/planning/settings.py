@@ -108,6 +108,11 @@ class PlannerSettings:
         'fraction of the object samples in which a last poke must land in the goal region '
         '(and a poke near the edge of the reach keep the object within it)',
         0.0, 1.0)
+    robust_learnt_spread: float = setting(
+        0.05,
+        'relative spread of friction and mass at most assumed for a last poke that follows '
+        'other pokes (the executor learns the object from them)',
+        0.0, 10.0)
     # PokeRRT* only
     dataset_size: int = setting(
         300,
@@ -151,6 +156,11 @@ class PlannerSettings:
         0.0,
         'PokeRRT* only: weight of the yaw difference (modulo a half turn) in the rewiring '
         'distance (m/rad); 0 prunes by position alone',
+        0.0, 10.0)
+    retry_rewire_yaw_weight: float = setting(
+        0.1,
+        'PokeRRT* only: a search that reaches max_nodes without a plan starts over, for the '
+        'time left, with this rewire_yaw_weight (equal to rewire_yaw_weight: no second search)',
         0.0, 10.0)
 
     def __post_init__(self) -> None:
