@@ -223,6 +223,24 @@ def test_pokerrt_star_stops_refining_once_its_plan_has_the_predicted_pokes():
     assert result.stats.planning_time_s < 60.0  # it did not refine for its whole 120 s
 
 
+def test_pokerrt_star_starts_over_once_when_its_node_limit_fills_without_a_plan():
+    # S1 takes about 40 nodes: 8 fill up before a plan. With a retry weight equal to the
+    # rewiring weight there is no second search; with another, one more.
+    scenario = load_scenario('s1')
+    problem = PlanningProblem.from_scenario(scenario)
+    iterations = {}
+    for retry in (0.0, 0.1):
+        planner = make_planner('pokerrt_star', scenario, SimPropagator, PlannerSettings(
+            max_nodes=8, time_budget_s=60.0, retry_rewire_yaw_weight=retry))
+        try:
+            result = planner.solve(problem, seed=0)
+        finally:
+            planner.close()
+        assert result.status is PlanResult.NO_PLAN and 'node limit' in result.reason
+        iterations[retry] = result.stats.iterations
+    assert iterations[0.1] > iterations[0.0]
+
+
 def test_a_start_touching_an_obstacle_is_accepted_but_not_one_inside_it():
     scenario = load_scenario('s2')
     planner = make_planner('pokerrt', scenario, SimPropagator)

@@ -158,14 +158,14 @@ class PokeRRT(Planner):
                 f'({len(tree)} nodes, {stats.simulated_pokes} simulated pokes)',
                 stats=stats, graph=tree.snapshot())
         root = tree.nodes[0].pose
+        unmovable = len(tree) == 1 and not tree.active[0]  # the root retired, all tries failed
         if len(tree) >= termination.max_nodes:
             limit = f'the node limit of {termination.max_nodes} nodes'
-        elif len(tree) == 1:
+        elif unmovable:
             limit = (f'no poke of robot 1 moves the object at ({root.x:.3f}, {root.y:.3f}): '
                      'every one tried from there was infeasible')
         else:
             limit = 'every node of the tree failed to extend'
         return PlanningResult(
             PlanResult.NO_PLAN, f'no plan: {limit} ({stats.simulated_pokes} simulated pokes)',
-            stats=stats, graph=tree.snapshot(),
-            unmovable=len(tree) == 1 and len(tree) < termination.max_nodes)
+            stats=stats, graph=tree.snapshot(), unmovable=unmovable)
