@@ -6,7 +6,10 @@ import csv
 import pytest
 
 from poke_interfaces_py.scenario_loader import load_scenario
-from poke_planner.tools import planner_benchmark, random_scenarios, rollout_benchmark
+from poke_planner.tools import (
+    planner_benchmark, random_scenarios, rollout_benchmark, stack_benchmark,
+)
+from poke_planner.tools.stack_session import GoalOutcome
 
 pytestmark = pytest.mark.unit
 
@@ -96,3 +99,24 @@ def test_rollout_benchmark_prints_one_row_per_planner_and_scenario(capsys):
     cells = [cell.strip() for cell in lines[2].strip('|').split('|')]
     assert cells[:2] == ['pokerrt', 's1'] and float(cells[4]) > 0.0
     assert cells[5] == '1/1'  # PokeRRT is not cut short by time: the same plan on 2 workers
+
+
+def test_the_stack_benchmark_counts_failures_by_cause_and_estimate_errors_by_poke():
+    trials = [
+        stack_benchmark.Trial('robust', 's1', 0, GoalOutcome(
+            'SUCCEEDED', '', 4, 1, task_time_s=10.0, initial_planning_s=1.0,
+            friction_after=(0.28, 0.29, 0.30)), friction=0.30),
+        stack_benchmark.Trial('robust', 's1', 1, GoalOutcome(
+            'FAILED', 'beyond reach', 1, failure='OUT_OF_REACH', initial_planning_s=3.0,
+            friction_after=(0.33,)), friction=0.30),
+        stack_benchmark.Trial('nominal', 's1', 0, GoalOutcome('FAILED', 'no plan',
+                                                              failure='NO_PLAN')),
+    ]
+    table = stack_benchmark.summary_table(trials, ['robust', 'nominal'], ['s1'], set())
+    robust, nominal = table.splitlines()[2:]
+    assert robust.startswith('| robust, s1 | 0.50 (1/2) | 10.00 |')
+    assert '| 2.00 | OUT_OF_REACH 1 |' in robust  # median first plan, then the causes
+    assert nominal.startswith('| nominal, s1 | 0.00 (0/1) | - |') and 'NO_PLAN 1' in nominal
+    errors = stack_benchmark.estimation_table(trials[:2]).splitlines()[2:]
+    assert errors[0].startswith('| 1 | 2 | 0.083 |')  # |0.28/0.3 - 1| and |0.33/0.3 - 1|
+    assert errors[1].startswith('| 2 | 1 | 0.033 |') and len(errors) == 3

@@ -6,7 +6,8 @@ import pytest
 
 from poke_interfaces_py.domain import PlanarPose
 from poke_sim_bridge.disturbance import (
-    MIN_SCALE, TRUNCATION, DisturbanceSettings, generators, noisy_pose, perturbed_scenario,
+    MIN_SCALE, TRUNCATION, DisturbanceSettings, draw_run, generators, noisy_pose,
+    perturbed_scenario, run_frictions,
 )
 
 from sim_test_worlds import START, make_scenario
@@ -90,3 +91,22 @@ def test_pose_noise_is_seeded_and_bounded():
 def test_negative_noise_is_rejected():
     with pytest.raises(ValueError, match='pose_noise_m'):
         DisturbanceSettings(pose_noise_m=-0.001)
+
+
+def test_the_friction_field_stays_within_its_amplitude_and_is_flat_when_disabled():
+    scenario = make_scenario()
+    settings = dataclasses.replace(ON, friction_field=0.1)
+    _, field = draw_run(scenario, settings, generators(settings)[0])
+    factors = [field.factor(x, y) for x in (0.2, 0.4, 0.6, 0.8, 1.0) for y in (-0.3, 0.0, 0.3)]
+    assert all(0.9 - 1e-12 <= f <= 1.1 + 1e-12 for f in factors)
+    assert max(factors) - min(factors) > 0.05  # it varies over the table
+    _, flat = draw_run(scenario, DisturbanceSettings(friction_field=0.1), generators(ON)[0])
+    assert flat.factor(0.4, 0.1) == 1.0
+
+
+def test_run_frictions_are_the_draws_of_successive_runs():
+    scenario = make_scenario()
+    rng, _ = generators(ON)
+    drawn = [draw_run(scenario, ON, rng)[0].object.friction for _ in range(4)]
+    assert run_frictions(scenario, ON, 4) == drawn
+    assert len(set(drawn)) == 4
