@@ -58,12 +58,14 @@ executor_node:
     estimation:
       # Candidate frictions: nominal x [0.4, 1.6] in 25 steps (5 %), wide enough for the
       # sim bridge's disturbance at 30 % sigma (draws within 2 sigma); at [0.6, 1.4] an object
-      # 46 % more slippery was estimated at the bound and slid out of reach. Masses: x [0.6,
-      # 1.4] in 3 steps (a slide barely depends on the mass: the arm strikes at a set speed).
+      # 46 % more slippery was estimated at the bound and slid out of reach. The mass is not
+      # estimated (1 step: nominal, reported with the prior's spread): a slide barely depends
+      # on it (the arm strikes at a set speed), and 3 masses tripled the cost (0.6 s per poke
+      # instead of 0.16 s) for estimates no better.
       friction_span: 0.6
       friction_steps: 25
       mass_span: 0.4
-      mass_steps: 3
+      mass_steps: 1
       # Prior: nominal +- 30 %, twice the sim bridge's default disturbance: a lab rarely knows
       # a friction better. At 15 % a box 25 % more slippery was still 8 % off after two S1
       # pokes (the prior held it back); at 30 %, within 5 %.

@@ -10,7 +10,8 @@ starts from a Gaussian prior around nominal, so one poke moves the estimate only
 it is informative. The posterior's mean and standard deviation are the estimate.
 
 A slide's length depends on friction much more than on mass (the arm drives the strike at a
-set speed whatever the object weighs), so expect the mass estimate to stay near its prior.
+set speed whatever the object weighs): by default only the friction is estimated (one mass
+candidate, the nominal one, reported with the prior's spread).
 
 The simulator is reached only through a `Propagator` whose object dynamics can be set.
 """
@@ -88,13 +89,21 @@ class ObjectEstimator:
         return self.estimate()
 
     def estimate(self) -> ObjectEstimate:
+        """The posterior's mean and spread; a quantity with a single candidate (the mass, by
+        default) is not estimated: its nominal value, with the prior's spread."""
         weights = self._weights()
-        friction = float(weights @ self._frictions)
-        mass = float(weights @ self._masses)
-        return ObjectEstimate(
-            friction, math.sqrt(max(0.0, float(weights @ self._frictions ** 2) - friction ** 2)),
-            mass, math.sqrt(max(0.0, float(weights @ self._masses ** 2) - mass ** 2)),
-            self._pokes)
+        (friction, friction_std), (mass, mass_std) = (
+            self._moments(weights, values, nominal, steps) for values, nominal, steps in (
+                (self._frictions, self.nominal[0], self.settings.friction_steps),
+                (self._masses, self.nominal[1], self.settings.mass_steps)))
+        return ObjectEstimate(friction, friction_std, mass, mass_std, self._pokes)
+
+    def _moments(self, weights: np.ndarray, values: np.ndarray, nominal: float,
+                 steps: int) -> tuple[float, float]:
+        if steps == 1:
+            return nominal, self.settings.prior_sigma * nominal
+        mean = float(weights @ values)
+        return mean, math.sqrt(max(0.0, float(weights @ values ** 2) - mean ** 2))
 
     def planning_model(self, step: float) -> dict[str, float]:
         """What the planner is given (planner_node's parameters, SPEC §5): the estimated
