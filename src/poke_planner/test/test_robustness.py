@@ -4,7 +4,9 @@ import math
 import numpy as np
 import pytest
 
+from poke_interfaces_py.domain import PlanarPose
 from poke_interfaces_py.geometry import face_poke
+from poke_interfaces_py.outcome import Infeasibility
 from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.planning import make_planner
@@ -84,3 +86,22 @@ def test_a_robust_plan_lands_in_the_goal_under_most_samples(name):
     assert result.succeeded, result.reason
     assert result.stats.predicted_success >= 0.9
     assert result.stats.robustness_pokes >= 1
+
+
+def test_pokerrt_stars_poking_reach_ends_where_the_arm_stops_reaching_the_object():
+    planner = make_planner('pokerrt_star', S1, SimPropagator)
+    try:
+        reach = planner.poke_reach()
+        assert reach < planner.reach  # the geometric reach is far too optimistic
+
+        def feasible_face_pokes(distance: float) -> int:
+            pose = PlanarPose(distance, 0.0, 0.0)
+            pokes = [face_poke(pose, NOMINAL.size, face, 0.5, 0.03, NOMINAL.half_height, offset)
+                     for face in range(4) for offset in (-0.02, 0.0, 0.02)]
+            limits = planner.rollouts.max_speeds([(pose, poke) for poke in pokes])
+            return sum(not isinstance(limit, Infeasibility) and limit >= 0.3
+                       for limit in limits)
+        assert feasible_face_pokes(reach + 0.02) == 0
+        assert feasible_face_pokes(reach - 0.10) >= 6
+    finally:
+        planner.close()

@@ -41,8 +41,9 @@ class Planner(abc.ABC):
         self.propagators = propagators
         self.rollouts = Rollouts(propagators, scenario, settings.rollout_workers)
         self.uncertainty = ObjectUncertainty()
-        self.outcome_check = self._outcome_check(PlanningProblem.from_scenario(scenario),
-                                                 ObjectSamples())
+        # Each request gets its own (`solve`); until the first, the nominal checks.
+        self.outcome_check = OutcomeCheck(self.rollouts, scenario.goal, [], [],
+                                          settings.robust_fraction, (0.0, 0.0), math.inf)
         self.validity = PoseValidity(scenario, settings.obstacle_clearance)
         # A start is where the object really rests: it may touch an obstacle it grazed, so
         # only overlaps deeper than the contact tolerance make it invalid.
@@ -108,7 +109,14 @@ class Planner(abc.ABC):
         return OutcomeCheck(self.rollouts, problem.goal,
                             samples.around(friction, mass, self.uncertainty),
                             samples.around(friction, mass, later),
-                            self.settings.robust_fraction, (base[0], base[1]), self.reach)
+                            self.settings.robust_fraction, (base[0], base[1]),
+                            self.poke_reach())
+
+    def poke_reach(self) -> float:
+        """Farthest object centre (m from robot 1's base) from which a poke can still move
+        the object, for the dead-end check: the geometric `reach` unless a planner knows the
+        arm better."""
+        return self.reach
 
     @abc.abstractmethod
     def _solve(self, problem: PlanningProblem, termination: Termination,

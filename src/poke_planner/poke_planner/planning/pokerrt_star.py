@@ -45,7 +45,7 @@ from poke_planner.planning.models.poke_dataset import (
 )
 from poke_planner.planning.models.pokes_to_go import PokesToGoMap
 from poke_planner.planning.models.strike_grid import StrikeGrid
-from poke_planner.planning.models.strike_speed_map import StrikeSpeedMap
+from poke_planner.planning.models.strike_speed_map import RADII, StrikeSpeedMap
 from poke_planner.planning.pokerrt import MIN_PROGRESS, PokeRRT
 from poke_planner.planning.problem import (
     PlanningProblem, PlanningResult, PlanningStats, Termination,
@@ -53,6 +53,11 @@ from poke_planner.planning.problem import (
 from poke_planner.planning.propagator import PropagatorFactory
 from poke_planner.planning.settings import PlannerSettings
 from poke_planner.planning.tree import PokeTree
+
+
+REACH_DIRECTIONS = 0.75
+"""Share of strike directions the arm must be able to make for a radius to count as within
+its poking reach (`PokeRRTStar.poke_reach`)."""
 
 
 @dataclass
@@ -128,6 +133,19 @@ class PokeRRTStar(PokeRRT):
         workers."""
         self._dataset, self._strike_grid = self.dataset, self.strike_grid
         super().prepare()
+
+    def poke_reach(self) -> float:
+        """From the strike speed map: the farthest striking radius at which at least
+        REACH_DIRECTIONS of the strike directions are feasible, plus d_extend and half the
+        object's shorter side (its nearest face). S1's box: 0.72 + 0.03 + 0.045 = 0.795 m,
+        against a geometric reach of 0.93 m. Measured on S1's box: 2 of 12 face pokes feasible
+        at 0.795 m, none at 0.815 m; stack runs left it at 0.854 and 0.880 m, and failed."""
+        speeds = self.speed_map.speeds
+        feasible = (speeds >= self.settings.speed_min).mean(axis=1) >= REACH_DIRECTIONS
+        if not feasible.any():
+            return 0.0
+        size = self.scenario.object.size
+        return float(RADII[feasible].max()) + self.settings.d_extend + min(size[:2]) / 2.0
 
     def object_changed(self) -> None:
         """The data set and the goal maps describe the object's slides: built again for the
