@@ -33,13 +33,16 @@ Parameters (config/planner.yaml documents each): `scenario`, `planner` (a name o
 planning registry) and every `PlannerSettings` field under its own name, declared with
 their ranges by `poke_interfaces_py.parameters` (a number parameter also takes an integer).
 They are read once at start-up and are read-only; a bad value is logged as an error naming
-it and `main` returns 1. Two more describe the object the planner plans for and may be set
+it and `main` returns 1. Four more describe the object the planner plans for and may be set
 at run time through the standard parameter services (SPEC §5): `object_friction` and
-`object_mass`, by default the scenario's nominal values. The executor sets them to its
-estimate of the real object before each request; a value out of range is refused with the
-reason, and an accepted one applies from the next request on (a search in progress keeps
-the model it started with). PokeRRT* then builds its data set for the new object (cached,
-like any other object's). Start-up then builds the planner's models (PokeRRT*: the data set
+`object_mass`, by default the scenario's nominal values, and their spreads
+`object_friction_std` and `object_mass_std` (15 % of them), from which `robust_samples`
+draws objects. The executor sets them to its estimate of the real object before each
+request; a value out of range is refused with the reason, and an accepted one applies from
+the next request on (a search in progress keeps the model it started with). PokeRRT* then
+builds its data set for the new object (cached, like any other object's). The status adds
+`object_friction`, `object_mass`, `predicted_success`, `robustness_pokes` and `unmovable`
+(no poke of robot 1 can move the object from the start). Start-up then builds the planner's models (PokeRRT*: the data set
 and the strike speed map, cached on disk) before the plan service appears, and logs how long
 that took: a warm cache takes a fraction of a second, a cold one a few seconds.
 Shutdown stops a search in progress at its next termination check, so Ctrl-C never waits
