@@ -74,6 +74,25 @@ def test_a_landing_at_the_edge_of_the_goal_region_is_not_robust_one_in_its_middl
     assert math.isnan(edge.success(start, action, first=False)) and edge.checked_pokes == 1
 
 
+def test_a_poke_that_may_leave_the_object_beyond_reach_is_a_dead_end(rollouts):
+    start = NOMINAL.start
+    action = face_poke(start, NOMINAL.size, 2, 0.7, 0.03, NOMINAL.half_height)
+    landing = next(rollouts.outcomes([(start, action)])).final_pose
+    samples = ObjectSamples.draw(16, np.random.default_rng(0)).around(NOMINAL.friction,
+                                                                      NOMINAL.mass, SPREAD)
+    base = (S1.poking_robot.base[0], S1.poking_robot.base[1])
+    landed = math.hypot(landing.x - base[0], landing.y - base[1])
+    far_goal = GoalRegion((0.2, -0.4), 0.05)
+
+    def keeps(reach: float, first: bool = True) -> bool:
+        check = OutcomeCheck(rollouts, far_goal, samples, [], 0.9, base, reach)
+        return check.keeps_within_reach(start, action, landing, first)
+    # The reach's edge 1 cm past the nominal landing: slipperier boxes slide beyond it.
+    assert not keeps(landed + 0.01)
+    assert keeps(landed + 0.20)  # far inside: not even simulated
+    assert keeps(landed + 0.01, first=False)  # a later poke: no samples of the learnt spread
+
+
 @pytest.mark.parametrize('name', ['pokerrt', 'pokerrt_star'])
 def test_a_robust_plan_lands_in_the_goal_under_most_samples(name):
     settings = PlannerSettings(time_budget_s=60.0, robust_samples=8)

@@ -73,11 +73,13 @@ class PokeRRT(Planner):
                     break
         return goal_nodes
 
-    def usable(self, start: PlanarPose, action: PokeAction, pose: PlanarPose) -> bool:
-        """Whether the resting pose `pose` of `action` from `start` may join the tree: clear
-        of obstacles and on the table, and not a likely dead end beyond robot 1's reach."""
+    def usable(self, start: PlanarPose, action: PokeAction, pose: PlanarPose,
+               first: bool) -> bool:
+        """Whether the resting pose `pose` of `action` from `start` (the plan's `first` poke
+        or a later one) may join the tree: clear of obstacles and on the table, and not a
+        likely dead end beyond robot 1's reach."""
         return (self.validity.is_valid(pose)
-                and self.outcome_check.keeps_within_reach(start, action, pose))
+                and self.outcome_check.keeps_within_reach(start, action, pose, first))
 
     def reached(self, tree: PokeTree, node: int) -> bool:
         """Whether tree node `node` counts as reaching the goal (robustly, with samples)."""
@@ -130,9 +132,10 @@ class PokeRRT(Planner):
             if not outcome.ok or outcome.final_pose.distance_to(start) < MIN_PROGRESS:
                 continue
             pose = outcome.final_pose
-            if not self.usable(start, action, pose):
+            first = tree.nodes[near].pokes == 0
+            if not self.usable(start, action, pose, first):
                 continue
-            if self.outcome_check.reaches_goal(start, action, pose, tree.nodes[near].pokes == 0):
+            if self.outcome_check.reaches_goal(start, action, pose, first):
                 best = (-1.0, pose, action)
                 break
             d = score(pose)

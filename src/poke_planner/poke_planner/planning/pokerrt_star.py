@@ -267,7 +267,8 @@ class PokeRRTStar(PokeRRT):
         if outcome.infeasibility is None:
             search.stats.simulated_pokes += 1
         if (not outcome.ok or outcome.final_pose.distance_to(start) < MIN_PROGRESS
-                or not self.usable(start, action, outcome.final_pose)):
+                or not self.usable(start, action, outcome.final_pose,
+                                   search.tree.nodes[near].pokes == 0)):
             return None
         new = search.tree.add(outcome.final_pose, near, action)
         return new if self.keep(search, new) else None

@@ -10,10 +10,11 @@ numbers, so two pokes are compared under the same objects):
   will have left by then, at most `learnt_spread` of the estimate (it learns the object from
   every poke: within about 5 % after two), not under today's: planned under a prior of
   +-30 %, no last poke into S6's goal beyond the reach would ever pass;
-- a poke that leaves the object near or beyond robot 1's reach is kept only if, in at least
-  that fraction of the samples, the object stays where a poke can still move it or lands in
-  the goal region: otherwise a slightly slipperier object ends beyond reach, short of the
-  goal, where nothing can be done (S6's failure mode).
+- a poke that leaves the object near or beyond robot 1's poking reach is kept only if, in
+  at least that fraction of the samples (of the learnt spread, for a poke after others),
+  the object stays where a poke can still move it or lands in the goal region: otherwise a
+  slightly slipperier object ends beyond reach, short of the goal, where nothing can be
+  done (S6's failure mode, and S1's and S2's, whose goals lie at the edge of the reach).
 With K = 0 (or no spread) every check is the nominal one and costs nothing.
 """
 from __future__ import annotations
@@ -104,14 +105,14 @@ class OutcomeCheck:
         return not self._samples[not first] or self.success(start, action, first) >= \
             self._fraction
 
-    def keeps_within_reach(self, start: PlanarPose, action: PokeAction,
-                           pose: PlanarPose) -> bool:
-        """Whether the poke leaves the object where a further poke can act (or in the goal)
-        under enough of the samples of today's spread; only poses near the edge of the reach
-        are simulated."""
-        if not self._samples[0] or self._within(pose, self._reach - REACH_MARGIN):
+    def keeps_within_reach(self, start: PlanarPose, action: PokeAction, pose: PlanarPose,
+                           first: bool) -> bool:
+        """Whether the poke (the plan's `first` or a later one) leaves the object where a
+        further poke can act (or in the goal) under enough of the samples; only poses near
+        the edge of the reach are simulated."""
+        if not self._samples[not first] or self._within(pose, self._reach - REACH_MARGIN):
             return True
-        ends = self._sampled(start, action, True)
+        ends = self._sampled(start, action, first)
         kept = sum(end is not None and (self._within(end, self._reach)
                                          or self._goal.contains(end)) for end in ends)
         return kept >= self._fraction * len(ends)
