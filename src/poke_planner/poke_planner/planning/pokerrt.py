@@ -161,7 +161,9 @@ class PokeRRT(Planner):
                 f'({len(tree)} nodes, {stats.simulated_pokes} simulated pokes)',
                 stats=stats, graph=tree.snapshot())
         root = tree.nodes[0].pose
-        unmovable = len(tree) == 1 and not tree.active[0]  # the root retired, all tries failed
+        # The root retired and none of its pokes could even be simulated: the arm cannot make
+        # them (simulated pokes that were rejected mean a boxed-in object, not an unmovable one).
+        unmovable = len(tree) == 1 and not tree.active[0] and stats.simulated_pokes == 0
         if len(tree) >= termination.max_nodes:
             limit = f'the node limit of {termination.max_nodes} nodes'
         elif unmovable:
