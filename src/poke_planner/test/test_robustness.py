@@ -47,13 +47,20 @@ def rollouts():
     rollouts.close()
 
 
-def test_a_landing_at_the_edge_of_the_goal_region_is_not_robust_one_in_its_middle_is(rollouts):
+@pytest.fixture(scope='module')
+def poke(rollouts):
+    """A 0.7 m/s poke from S1's start, where it lands, 16 objects of a 15 % spread, the base."""
     start = NOMINAL.start
     action = face_poke(start, NOMINAL.size, 2, 0.7, 0.03, NOMINAL.half_height)
     landing = next(rollouts.outcomes([(start, action)])).final_pose
     samples = ObjectSamples.draw(16, np.random.default_rng(0)).around(NOMINAL.friction,
                                                                       NOMINAL.mass, SPREAD)
-    base = (S1.poking_robot.base[0], S1.poking_robot.base[1])
+    return start, action, landing, samples, (S1.poking_robot.base[0], S1.poking_robot.base[1])
+
+
+def test_a_landing_at_the_edge_of_the_goal_region_is_not_robust_one_in_its_middle_is(rollouts,
+                                                                                     poke):
+    start, action, landing, samples, base = poke
 
     def check(goal: GoalRegion) -> OutcomeCheck:
         return OutcomeCheck(rollouts, goal, samples, [], 0.9, base, reach=0.9)
@@ -74,13 +81,8 @@ def test_a_landing_at_the_edge_of_the_goal_region_is_not_robust_one_in_its_middl
     assert math.isnan(edge.success(start, action, first=False)) and edge.checked_pokes == 1
 
 
-def test_a_poke_that_may_leave_the_object_beyond_reach_is_a_dead_end(rollouts):
-    start = NOMINAL.start
-    action = face_poke(start, NOMINAL.size, 2, 0.7, 0.03, NOMINAL.half_height)
-    landing = next(rollouts.outcomes([(start, action)])).final_pose
-    samples = ObjectSamples.draw(16, np.random.default_rng(0)).around(NOMINAL.friction,
-                                                                      NOMINAL.mass, SPREAD)
-    base = (S1.poking_robot.base[0], S1.poking_robot.base[1])
+def test_a_poke_that_may_leave_the_object_beyond_reach_is_a_dead_end(rollouts, poke):
+    start, action, landing, samples, base = poke
     landed = math.hypot(landing.x - base[0], landing.y - base[1])
     far_goal = GoalRegion((0.2, -0.4), 0.05)
 
