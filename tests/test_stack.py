@@ -21,7 +21,7 @@ from poke_interfaces_py.conversions import (
     diagnostic_to_status, float_value, int_value, path_to_poses, poke_sequence_to_actions,
     pose_stamped_to_planar_pose, stamp_to_ns,
 )
-from poke_interfaces_py.domain import ExecutorState, FailureCause, PlanarPose, Status
+from poke_interfaces_py.domain import ExecutorState, FailureCause, PlanarPose, Status, StrikeState
 from poke_interfaces_py.names import (
     EXECUTOR_STATUS_KEYS, EXECUTOR_STATUS_TOPIC, GOAL_TOPIC, OBJECT_POSE_TOPIC,
     PLANNER_PATH_TOPIC, PLANNER_POKE_SEQUENCE_TOPIC,
@@ -186,7 +186,8 @@ def test_a_disturbed_run_replans_and_still_succeeds(start_stack):
 def test_the_executor_learns_a_slipperier_object_within_two_pokes(start_stack):
     """The sim bridge's object slides on 25 % less friction than the scenario says (no tracker
     noise): the executor's estimate, in its status from the goal's start, gets close to the
-    real friction in two pokes, and the goal is reached."""
+    real friction in two pokes, the goal is reached, and every DONE strike status reports the
+    friction it was simulated with."""
     harness = start_stack(sim={'disturbance.friction_scale': 0.75})
     status = run_scenario_goal(harness)
     assert_succeeded(harness, status, harness.scenario.goal.tolerance)
@@ -198,6 +199,10 @@ def test_the_executor_learns_a_slipperier_object_within_two_pokes(start_stack):
     assert abs(estimates[1] - real) < abs(nominal - real), estimates
     assert abs(estimates[2] / real - 1.0) <= 0.1, estimates
     assert float_value(status, 'friction_estimate_std') < 0.1 * nominal
+    # The simulated arm says what friction its strikes met: the truth a benchmark judges by.
+    met = [float_value(s, 'sim_friction') for s in harness.strike_statuses
+           if s.message == StrikeState.DONE.value]
+    assert met and all(f == pytest.approx(real) for f in met)
 
 
 def test_an_object_beyond_reach_fails_at_once_saying_where_it_is(start_stack, tmp_path):

@@ -1,7 +1,11 @@
 """The planner benchmark's sweep: it survives a trial that raises and resumes from its CSV;
 the random-scenario generator is seeded and writes scenarios the loader accepts; the rollout
-benchmark prints its table."""
+benchmark prints its table; the stack benchmark writes each trial as it ends and stops on
+SIGINT even when started in the background."""
 import csv
+import signal
+import subprocess
+import sys
 
 import pytest
 
@@ -105,7 +109,8 @@ def test_the_stack_benchmark_counts_failures_by_cause_and_estimate_errors_by_pok
     trials = [
         stack_benchmark.Trial('robust', 's1', 0, GoalOutcome(
             'SUCCEEDED', '', 4, 1, task_time_s=10.0, initial_planning_s=1.0,
-            friction_after=(0.28, 0.29, 0.30)), friction=0.30),
+            friction_after=(0.28, 0.29, 0.30), strike_frictions=(0.28, 0.30, 0.32)),
+            friction=0.30),
         stack_benchmark.Trial('robust', 's1', 1, GoalOutcome(
             'FAILED', 'beyond reach', 1, failure='OUT_OF_REACH', initial_planning_s=3.0,
             friction_after=(0.33,)), friction=0.30),
@@ -120,3 +125,38 @@ def test_the_stack_benchmark_counts_failures_by_cause_and_estimate_errors_by_pok
     errors = stack_benchmark.estimation_table(trials[:2]).splitlines()[2:]
     assert errors[0].startswith('| 1 | 2 | 0.083 |')  # |0.28/0.3 - 1| and |0.33/0.3 - 1|
     assert errors[1].startswith('| 2 | 1 | 0.033 |') and len(errors) == 3
+    # Against the friction met: 0.28 after poke 1 (exact), mean(0.28, 0.30) after poke 2; the
+    # second trial reported no strike frictions.
+    assert errors[0].endswith('| 0.000 | 0.000 |')
+    assert errors[1].endswith('| 0.000 | 0.000 |')
+
+
+def test_the_stack_benchmark_csv_holds_each_trial_as_soon_as_it_ends(tmp_path):
+    path = tmp_path / 'stack.csv'
+    table = stack_benchmark.TrialCsv(path)
+    table.write(stack_benchmark.Trial('robust', 's1', 0, GoalOutcome('SUCCEEDED', '', 4),
+                                      friction=0.3))
+    # Still open, as during a sweep that is then killed: the row is already on disk.
+    rows = list(csv.DictReader(path.open()))
+    table.close()
+    assert [(r['configuration'], r['scenario'], r['pokes_executed'], r['succeeded'])
+            for r in rows] == [('robust', 's1', '4', 'True')]
+
+
+def test_sigint_interrupts_a_tool_started_with_sigint_ignored():
+    # A shell starts a background job (`make bench-stack &`) with SIGINT ignored.
+    program = ('import sys, time\n'
+               'from poke_planner.tools.stack_session import interrupt_on_sigterm\n'
+               'interrupt_on_sigterm()\n'
+               'print("ready", flush=True)\n'
+               'try:\n'
+               '    time.sleep(60)\n'
+               'except KeyboardInterrupt:\n'
+               '    print("interrupted", flush=True)\n')
+    process = subprocess.Popen(
+        [sys.executable, '-c', program], stdout=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    assert process.stdout.readline().strip() == 'ready'
+    process.send_signal(signal.SIGINT)
+    out, _ = process.communicate(timeout=20)
+    assert out.strip() == 'interrupted' and process.returncode == 0

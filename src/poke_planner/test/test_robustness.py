@@ -126,3 +126,19 @@ def test_pokerrt_stars_poking_reach_ends_where_the_arm_stops_reaching_the_object
         assert feasible_face_pokes(reach - 0.10) >= 6
     finally:
         planner.close()
+
+
+def test_pokerrt_star_keeps_the_models_of_an_object_it_planned_for_lately():
+    """The executor's estimate moves between neighbouring values: going back to an object
+    planned for a request ago reuses its data set and goal maps instead of rebuilding them."""
+    planner = make_planner('pokerrt_star', S1, SimPropagator)
+    try:
+        goal = PlanningProblem.from_scenario(S1).goal
+        dataset, maps = planner.dataset, planner.goal_maps(goal)
+        planner.set_object_dynamics(0.9 * NOMINAL.friction, NOMINAL.mass)
+        assert planner.scenario.object.friction == pytest.approx(0.9 * NOMINAL.friction)
+        planner.set_object_dynamics(NOMINAL.friction, NOMINAL.mass)
+        assert planner.dataset is dataset
+        assert all(a is b for a, b in zip(planner.goal_maps(goal), maps))
+    finally:
+        planner.close()

@@ -264,8 +264,8 @@ class SimBridgeNode(Node):
             self._report(strike_id, StrikeState(phase), '')
 
         rest = self._world.object_pose()
-        self._world.set_object_dynamics(
-            self._run_object.friction * self._field.factor(rest.x, rest.y), self._run_object.mass)
+        friction = self._run_object.friction * self._field.factor(rest.x, rest.y)
+        self._world.set_object_dynamics(friction, self._run_object.mass)
         try:
             outcome, error = self._simulator.execute(action, self._paced_step(), on_phase), None
         except _Stopped:  # shutting down: no status, the context is already gone
@@ -274,15 +274,17 @@ class SimBridgeNode(Node):
             outcome, error = PokeOutcome(final_pose=None), f'simulator error: {exc!r}'
         finally:
             self._release()  # before the terminal status: the next strike may follow at once
-        self._report_outcome(strike_id, outcome, error)
+        self._report_outcome(strike_id, outcome, error, friction)
 
     def _report_outcome(self, strike_id: int, outcome: PokeOutcome,
-                        error: str | None) -> None:
+                        error: str | None, friction: float) -> None:
         """The terminal status: REFUSED if infeasible, FAILED on a fault, else DONE.
 
         An object that touched an obstacle but came to rest on the table is DONE (with the
         touch as the reason): the executor decides from its resting pose. The final pose is
-        reported as the tracker sees it (noisy when disturbed).
+        reported as the tracker sees it (noisy when disturbed). DONE also carries
+        `sim_friction`, the object friction the strike was simulated with: ground truth that
+        a real driver cannot report, for benchmarks to judge the executor's estimate by.
         """
         if outcome.infeasibility is not None:
             self._refuse(strike_id, *refusal_of_infeasible(outcome.infeasibility))
@@ -295,7 +297,8 @@ class SimBridgeNode(Node):
             state, reason = StrikeState.DONE, outcome.reason
         self.get_logger().info(f'strike {strike_id} {state.value}'
                                + (f': {reason}' if reason else ''))
-        self._report(strike_id, state, reason, final_pose)
+        extra = {'sim_friction': float(friction)} if state is StrikeState.DONE else {}
+        self._report(strike_id, state, reason, final_pose, **extra)
 
     def _paced_step(self) -> StepHook:
         """An on_step hook for one strike: snapshot the state and pace sim time to the wall."""
@@ -327,9 +330,9 @@ class SimBridgeNode(Node):
         self._status_pub.publish(status_to_diagnostic(refused_status(strike_id, refusal, reason)))
 
     def _report(self, strike_id: int, state: StrikeState, reason: str,
-                final_pose: PlanarPose | None = None) -> None:
+                final_pose: PlanarPose | None = None, **extra: object) -> None:
         self._status_pub.publish(
-            status_to_diagnostic(strike_status(strike_id, state, reason, final_pose)))
+            status_to_diagnostic(strike_status(strike_id, state, reason, final_pose, **extra)))
 
     def _now(self) -> Time:
         return self.get_clock().now().to_msg()

@@ -4,9 +4,10 @@ import math
 import pytest
 
 from poke_interfaces_py.domain import PlanarPose
+from poke_interfaces_py.outcome import InfeasibleKind
 from poke_interfaces_py.scenario import Box, Table
 from poke_interfaces_py.geometry import face_poke
-from poke_sim_bridge.poke import PokeSimulator
+from poke_sim_bridge.poke import PokeSimulator, StrikeConfigurations
 from poke_sim_bridge.world import PokeWorld
 
 from sim_test_worlds import BOX_SIZE, START, make_scenario
@@ -94,6 +95,22 @@ def test_arm_sweeping_into_obstacle_reports_arm_collision():
         outcome = PokeSimulator(world).simulate(START, poke(MINUS_X_FACE, 0.5))
     assert not outcome.ok
     assert outcome.arm_collision or 'collides' in outcome.reason
+
+
+def test_execution_refuses_a_strike_whose_path_touches_an_obstacle_between_its_ends():
+    # A thin post just ahead of the hand at the contact point: the striking and contact
+    # configurations are both clear, the follow-through is not. The driver refuses before
+    # it moves instead of sweeping the arm into the post.
+    post = Box(center=(0.483, 0.07), size=(0.003, 0.01, 0.1))
+    with PokeWorld(make_scenario(obstacles=(post,)), robots='all') as world:
+        simulator = PokeSimulator(world)
+        action = poke(MINUS_X_FACE, 0.5)
+        assert isinstance(simulator.strike_configurations(action), StrikeConfigurations)
+        world.place_object(START)
+        executed = simulator.execute(action)
+        assert executed.infeasibility is not None
+        assert executed.infeasibility.kind is InfeasibleKind.STRIKE_PATH_COLLISION
+        assert world.object_pose().distance_to(START) < 1e-3
 
 
 def test_poke_beyond_joint_velocity_limits_is_refused_with_reason(simulator):

@@ -66,15 +66,16 @@ class Planner(abc.ABC):
         executor's estimate of the real one), and check the decisive pokes under samples of
         `uncertainty` (`robust_samples`); models built for another object are dropped."""
         self.uncertainty = uncertainty
-        object_ = self.scenario.object
-        if (object_.friction, object_.mass) == (friction, mass):
+        previous = (self.scenario.object.friction, self.scenario.object.mass)
+        if previous == (friction, mass):
             return
         self.scenario = self.scenario.with_object_dynamics(friction, mass)
         self.rollouts.set_object_dynamics(friction, mass)
-        self.object_changed()
+        self.object_changed(previous)
 
-    def object_changed(self) -> None:
-        """Drop what was built for the previous object. Nothing, unless a planner has models."""
+    def object_changed(self, previous: tuple[float, float]) -> None:
+        """Put away what was built for the `previous` (friction, mass). Nothing, unless a
+        planner has models."""
 
     def close(self) -> None:
         """Release the planner's propagators (and rollout workers)."""

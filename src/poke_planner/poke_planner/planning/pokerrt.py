@@ -39,7 +39,8 @@ class PokeRRT(Planner):
                  settings: PlannerSettings = PlannerSettings()) -> None:
         super().__init__(scenario, propagators, settings)
         # Candidates whose hand would hit an obstacle are dropped before IK is paid for.
-        self.hand_clearance = HandClearance(scenario.static_boxes(), settings.d_extend)
+        self.hand_clearance = HandClearance(scenario.static_boxes(), settings.d_extend,
+                                            shrink=-settings.hand_clearance_margin)
 
     def _solve(self, problem: PlanningProblem, termination: Termination,
                rng: np.random.Generator) -> PlanningResult:

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,6 +56,9 @@ from poke_planner.planning.settings import PlannerSettings
 from poke_planner.planning.tree import PokeTree
 
 
+KEPT_MODELS = 8
+"""Objects whose data set and goal maps a planner keeps in memory besides the current one:
+rebuilding the goal maps for an object it planned for a replan ago takes 1-2 s (S1)."""
 REACH_DIRECTIONS = 0.75
 """Share of strike directions the arm must be able to make for a radius to count as within
 its poking reach (`PokeRRTStar.poke_reach`)."""
@@ -93,6 +97,14 @@ class _Search:
     proposals: dict[int, _Proposals] = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class _ObjectModels:
+    """What PokeRRT* builds per object: its data set and the maps of the last goal."""
+
+    dataset: PokeDataset | None
+    goal_maps: tuple[GoalRegion, GoalDistanceField, PokesToGoMap] | None
+
+
 class PokeRRTStar(PokeRRT):
     name = 'pokerrt_star'
 
@@ -103,6 +115,9 @@ class PokeRRTStar(PokeRRT):
         self._speed_map: StrikeSpeedMap | None = None
         self._goal_maps: tuple[GoalRegion, GoalDistanceField, PokesToGoMap] | None = None
         self._strike_grid: StrikeGrid | None = None
+        # The models of the last few objects planned for, by (friction, mass), most recent
+        # last: the executor's estimate moves back and forth between neighbouring values.
+        self._kept_models: OrderedDict[tuple[float, float], _ObjectModels] = OrderedDict()
 
     @property
     def dataset(self) -> PokeDataset:
@@ -147,12 +162,20 @@ class PokeRRTStar(PokeRRT):
         size = self.scenario.object.size
         return float(RADII[feasible].max()) + self.settings.d_extend + min(size[:2]) / 2.0
 
-    def object_changed(self) -> None:
-        """The data set and the goal maps describe the object's slides: built again for the
-        new one (from the cache if it was seen before). The speed map and the strike grid
-        describe the arm at the object's height, which stays."""
-        self._dataset = None
-        self._goal_maps = None
+    def object_changed(self, previous: tuple[float, float]) -> None:
+        """The data set and the goal maps describe the object's slides: those of the
+        previous object are kept (up to KEPT_MODELS objects), and the new object's are
+        taken from them if it was planned for lately, else built again on first use (the
+        data set from the disk cache if it was ever built). The speed map and the strike
+        grid describe the arm at the object's height, which stays."""
+        kept = self._kept_models
+        kept[previous] = _ObjectModels(self._dataset, self._goal_maps)
+        kept.move_to_end(previous)
+        while len(kept) > KEPT_MODELS:
+            kept.popitem(last=False)
+        current = kept.pop((self.scenario.object.friction, self.scenario.object.mass),
+                           _ObjectModels(None, None))
+        self._dataset, self._goal_maps = current.dataset, current.goal_maps
 
     def goal_maps(self, goal: GoalRegion) -> tuple[GoalDistanceField, PokesToGoMap]:
         """The distance field and pokes-to-go map of `goal`, kept while requests ask for the

@@ -22,7 +22,8 @@ scenarios (`tools.random_scenarios`), which get one trial each unless `--random-
 
 It prints progress, a Markdown table per configuration and scenario (success, task time,
 pokes, replans, failures by cause), the friction estimate's error after 1, 2 and 3 pokes
-against the run's drawn friction, and writes a CSV with one row per trial.
+against the run's drawn friction and against the friction the strikes met (`sim_friction`), and writes a CSV with one row per trial as it ends.
+Ctrl-C or SIGTERM stops the sweep after cleaning up its stack and reports what it finished.
 """
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ import math
 import statistics
 import sys
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
@@ -85,9 +86,9 @@ def disturbance_settings(name: str, seed: int) -> DisturbanceSettings:
 
 def run_scenario(scenario: Scenario, configuration: str, trials: int,
                  disturbance: DisturbanceSettings, timeout: float,
-                 log_dir: Path) -> list[Trial]:
-    """All trials of one scenario and configuration on one stack; trials the stack could not
-    run are ERROR."""
+                 log_dir: Path, record: Callable[[Trial], None]) -> list[Trial]:
+    """All trials of one scenario and configuration on one stack, each passed to `record` as
+    it ends; trials the stack could not run are ERROR."""
     # Run 1 is the sim bridge's start; trial k follows reset k + 1.
     frictions = run_frictions(scenario, disturbance, trials + 1)[1:]
     sim = {f'disturbance.{f.name}': getattr(disturbance, f.name)
@@ -104,11 +105,13 @@ def run_scenario(scenario: Scenario, configuration: str, trials: int,
                 outcome = run_goal(client, timeout, lambda line: log(f'{prefix} {line}'))
                 log(f'{prefix} {outcome.text()}')
                 done.append(Trial(configuration, scenario.name, k, outcome, frictions[k]))
+                record(done[-1])
     except (StackError, ContractError) as exc:
         log(f'[{configuration} {scenario.name}] stack failed: {exc}')
         reason = str(exc).splitlines()[0]
-        done += [Trial(configuration, scenario.name, k, GoalOutcome(STACK_ERROR, reason))
-                 for k in range(len(done), trials)]
+        for k in range(len(done), trials):
+            done.append(Trial(configuration, scenario.name, k, GoalOutcome(STACK_ERROR, reason)))
+            record(done[-1])
     return done
 
 
@@ -158,32 +161,53 @@ def summary_table(trials: list[Trial], configurations: list[str], scenarios: lis
 
 def estimation_table(trials: list[Trial], pokes: int = 3) -> str:
     """Markdown: median (and p90) relative error of the executor's friction estimate after
-    1..`pokes` pokes against the run's drawn friction, over the trials that estimated."""
-    lines = ['| after pokes | trials | median relative error | p90 relative error |',
-             '|---|---|---|---|']
+    1..`pokes` pokes, over the trials that estimated, against two truths: the run's drawn
+    friction, and the mean friction the simulated strikes so far met (the draw times the
+    friction field where the object rested: what one friction can explain)."""
+    lines = ['| after pokes | trials | median error vs run draw | p90 | '
+             'median error vs friction met | p90 |', '|---|---|---|---|---|---|']
     for k in range(1, pokes + 1):
-        errors = [abs(t.outcome.friction_after[k - 1] / t.friction - 1.0) for t in trials
-                  if len(t.outcome.friction_after) >= k
-                  and not math.isnan(t.outcome.friction_after[k - 1])]
-        if errors:
-            lines.append(f'| {k} | {len(errors)} | {statistics.median(errors):.3f} | '
-                         f'{np.percentile(errors, 90):.3f} |')
+        done = [t for t in trials if len(t.outcome.friction_after) >= k
+                and not math.isnan(t.outcome.friction_after[k - 1])]
+        drawn = [abs(t.outcome.friction_after[k - 1] / t.friction - 1.0) for t in done]
+        met = [abs(t.outcome.friction_after[k - 1]
+                   / statistics.mean(t.outcome.strike_frictions[:k]) - 1.0)
+               for t in done if len(t.outcome.strike_frictions) >= k]
+        if done:
+            lines.append(f'| {k} | {len(done)} | {_spread(drawn)} | {_spread(met)} |')
     return '\n'.join(lines)
 
 
-def write_csv(path: Path, trials: list[Trial]) -> None:
-    """One row per trial: configuration, scenario, trial, drawn friction, then every
-    GoalOutcome field."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    columns = [f.name for f in fields(GoalOutcome)]
-    with path.open('w', newline='') as handle:
-        writer = csv.writer(handle)
-        writer.writerow(['configuration', 'scenario', 'trial', 'friction', *columns,
-                         'succeeded'])
-        for t in trials:
-            row = asdict(t.outcome)
-            writer.writerow([t.configuration, t.scenario, t.trial, t.friction,
-                             *(row[c] for c in columns), t.outcome.succeeded])
+def _spread(errors: list[float]) -> str:
+    """'median | p90' of relative errors, '- | -' for none."""
+    if not errors:
+        return '- | -'
+    return f'{statistics.median(errors):.3f} | {np.percentile(errors, 90):.3f}'
+
+
+class TrialCsv:
+    """The CSV of a sweep, one row per trial written as soon as the trial ends, so an
+    interrupted or killed sweep keeps every trial it finished: configuration, scenario,
+    trial, drawn friction, then every GoalOutcome field."""
+
+    COLUMNS = [f.name for f in fields(GoalOutcome)]
+
+    def __init__(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self._handle = path.open('w', newline='')
+        self._writer = csv.writer(self._handle)
+        self._writer.writerow(['configuration', 'scenario', 'trial', 'friction', *self.COLUMNS,
+                               'succeeded'])
+        self._handle.flush()
+
+    def write(self, trial: Trial) -> None:
+        row = asdict(trial.outcome)
+        self._writer.writerow([trial.configuration, trial.scenario, trial.trial, trial.friction,
+                               *(row[c] for c in self.COLUMNS), trial.outcome.succeeded])
+        self._handle.flush()
+
+    def close(self) -> None:
+        self._handle.close()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -218,16 +242,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     interrupt_on_sigterm()
     trials: list[Trial] = []
     interrupted = False
+    table = TrialCsv(args.csv)
+
+    def record(trial: Trial) -> None:
+        trials.append(trial)
+        table.write(trial)
+
     try:
         for scenario in scenarios:
             count = args.random_trials if scenario.name in generated else args.trials
             for configuration in configurations:
-                trials += run_scenario(scenario, configuration, count, disturbance,
-                                       args.timeout, args.logs / configuration / scenario.name)
+                run_scenario(scenario, configuration, count, disturbance, args.timeout,
+                             args.logs / configuration / scenario.name, record)
     except KeyboardInterrupt:
         interrupted = True
         log('interrupted: reporting the trials done so far')
-    write_csv(args.csv, trials)
+    finally:
+        table.close()
     extras = ', '.join(f'{k} {v:g}' for k, v in DISTURBANCES[args.disturbance].items())
     print(f'\n## Stack benchmark: {args.trials} trials per scenario, disturbance '
           f'{args.disturbance} (friction and mass +-{disturbance.friction_sigma:.0%} per run, '
@@ -236,7 +267,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(summary_table(trials, configurations, [s.name for s in scenarios], generated))
     estimating = [t for t in trials if t.configuration == 'robust']
     if estimating:
-        print('\nFriction estimate (robust configuration) against the run\'s drawn friction:\n')
+        print('\nFriction estimate (robust configuration): relative error after 1, 2 and 3 pokes:\n')
         print(estimation_table(estimating))
     print('\nTask time = planning + execution (+ replanning) as the executor reports it; '
           'times, pokes and replans are over successful trials; first plan = planning time '

@@ -115,13 +115,16 @@ class GoalOutcome:
     failure: str = ''  # FailureCause value of a FAILED goal
     initial_planning_s: float = math.nan  # planning time before the first poke
     friction_after: tuple[float, ...] = ()  # friction_estimate after poke 1, 2, ...
+    strike_frictions: tuple[float, ...] = ()  # the sim's friction in poke 1, 2, ...
 
     @classmethod
     def from_status(cls, status: Status, wall_time_s: float,
-                    history: Sequence[Status] = ()) -> GoalOutcome:
+                    history: Sequence[Status] = (),
+                    strikes: Sequence[Status] = ()) -> GoalOutcome:
         """The outcome a status reports; task time is planning + execution if not given.
         `history`, the goal's statuses up to it, gives the first plan's time and the friction
-        estimate after every poke."""
+        estimate after every poke; `strikes`, the goal's strike statuses, the friction each
+        executed poke met (a simulated arm's `sim_friction`)."""
         planning = float_value(status, 'planning_time_s')
         execution = float_value(status, 'execution_time_s')
         executing = next((s for s in history if s.message == ExecutorState.EXECUTING.value), None)
@@ -140,7 +143,9 @@ class GoalOutcome:
                    wall_time_s=wall_time_s, failure=status.values.get('failure', ''),
                    initial_planning_s=(float_value(executing, 'planning_time_s')
                                        if executing is not None else math.nan),
-                   friction_after=tuple(after[k] for k in sorted(after)))
+                   friction_after=tuple(after[k] for k in sorted(after)),
+                   strike_frictions=tuple(float_value(s, 'sim_friction') for s in strikes
+                                          if 'sim_friction' in s.values))
 
     @property
     def succeeded(self) -> bool:
@@ -193,6 +198,7 @@ def run_goal(client: StackClient, timeout: float, report: Report) -> GoalOutcome
     """
     start = time.monotonic()
     deadline = start + timeout
+    strike_mark = len(client.strike_statuses)
     msg = client.publish_scenario_goal()
     goal = (msg.pose.position.x, msg.pose.position.y)
     report(f'goal ({goal[0]:.3f}, {goal[1]:.3f}) sent on {GOAL_TOPIC}')
@@ -207,7 +213,8 @@ def run_goal(client: StackClient, timeout: float, report: Report) -> GoalOutcome
             report(_progress_line(now - start, status))
             last_line, latest = now, status
             if executor_state(status).is_terminal:
-                return GoalOutcome.from_status(status, now - start, about)
+                return GoalOutcome.from_status(status, now - start, about,
+                                               client.strike_statuses[strike_mark:])
         reported = len(about)
         if latest is None and now - sent >= GOAL_RETRY_S:
             client.goal_pub.publish(msg)
@@ -241,8 +248,11 @@ def _raise_keyboard_interrupt(signum: int, frame: object) -> None:
 
 
 def interrupt_on_sigterm() -> None:
-    """Make SIGTERM end the program the way Ctrl-C does: a KeyboardInterrupt, then cleanup."""
-    signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
+    """Make SIGINT and SIGTERM end the program the way Ctrl-C does: a KeyboardInterrupt, then
+    cleanup. SIGINT too, because a shell starts a background job with SIGINT ignored, and
+    Python then keeps ignoring it: `kill -INT` of a sweep run with `&` would do nothing."""
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, _raise_keyboard_interrupt)
 
 
 @contextmanager
