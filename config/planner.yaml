@@ -113,6 +113,10 @@ planner_node:
     # object only (the library's default, and the planner benchmark's: its plans are replayed
     # in the nominal world). 8: a departure from PlannerSettings' default, the node faces a
     # real object (README, Benchmarks, for what it costs).
+    # When no plan passes the checks (the object near the edge of the reach, say), the
+    # planner plans for the nominal object instead and says so (`nominal_fallback` in its
+    # status, predicted_success below robust_fraction): a poke the executor learns from beats
+    # giving up.
     robust_samples: 8
     # Fraction of the samples in which the last poke must land in the goal region.
     robust_fraction: 0.9

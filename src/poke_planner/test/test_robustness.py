@@ -4,13 +4,14 @@ import math
 import numpy as np
 import pytest
 
-from poke_interfaces_py.domain import PlanarPose
+from poke_interfaces_py.domain import PlanarPose, PlanResult
 from poke_interfaces_py.geometry import face_poke
 from poke_interfaces_py.outcome import Infeasibility
 from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.planning import make_planner
-from poke_planner.planning.problem import PlanningProblem
+from poke_planner.planning.pokerrt import PokeRRT
+from poke_planner.planning.problem import PlanningProblem, PlanningResult
 from poke_planner.planning.robustness import (
     TRUNCATION, ObjectSamples, ObjectUncertainty, OutcomeCheck, learnt,
 )
@@ -142,3 +143,25 @@ def test_pokerrt_star_keeps_the_models_of_an_object_it_planned_for_lately():
         assert all(a is b for a, b in zip(planner.goal_maps(goal), maps))
     finally:
         planner.close()
+
+
+class _NothingHoldsUnderSamples(PokeRRT):
+    """PokeRRT, except that no plan passes a robustness check with samples."""
+
+    def _solve(self, problem, termination, rng):
+        if not self.outcome_check.is_nominal:
+            return PlanningResult(PlanResult.NO_PLAN, 'no plan holds under the samples')
+        return super()._solve(problem, termination, rng)
+
+
+def test_when_no_plan_holds_under_the_samples_the_nominal_plan_is_returned_and_marked():
+    planner = _NothingHoldsUnderSamples(S1, SimPropagator,
+                                        PlannerSettings(time_budget_s=60.0, robust_samples=8))
+    try:
+        planner.set_object_dynamics(NOMINAL.friction, NOMINAL.mass, SPREAD)
+        result = planner.solve(PlanningProblem.from_scenario(S1), seed=0)
+    finally:
+        planner.close()
+    assert result.succeeded, result.reason
+    assert result.stats.nominal_fallback
+    assert 0.0 <= result.stats.predicted_success <= 1.0  # still judged under the samples

@@ -41,8 +41,10 @@ draws objects. The executor sets them to its estimate of the real object before 
 request; a value out of range is refused with the reason, and an accepted one applies from
 the next request on (a search in progress keeps the model it started with). PokeRRT* then
 builds its data set for the new object (cached, like any other object's). The status adds
-`object_friction`, `object_mass`, `predicted_success`, `robustness_pokes` and `unmovable`
-(no poke of robot 1 can move the object from the start). Start-up then builds the planner's models (PokeRRT*: the data set
+`object_friction`, `object_mass`, `predicted_success`, `robustness_pokes`,
+`nominal_fallback` (no plan passed the robustness checks, so the plan is the nominal
+object's, its predicted_success below robust_fraction) and `unmovable` (no poke of robot 1
+can move the object from the start). Start-up then builds the planner's models (PokeRRT*: the data set
 and the strike speed map, cached on disk) before the plan service appears, and logs how long
 that took: a warm cache takes a fraction of a second, a cold one a few seconds.
 Shutdown stops a search in progress at its next termination check, so Ctrl-C never waits
@@ -351,6 +353,7 @@ class PlannerNode(Node):
                                 object_mass=self.scenario.object.mass,
                                 predicted_success=stats.predicted_success,
                                 robustness_pokes=stats.robustness_pokes,
+                                nominal_fallback=stats.nominal_fallback,
                                 unmovable=result.unmovable)
         self._status_pub.publish(status_to_diagnostic(status))
         summary = f'{result.status.value} in {stats.planning_time_s:.2f} s: {result.reason}'

@@ -93,12 +93,20 @@ class Planner(abc.ABC):
         seed = self.settings.seed if seed is None else seed
         samples = ObjectSamples.draw(self.settings.robust_samples,
                                      np.random.default_rng([seed, SAMPLES_STREAM]))
-        self.outcome_check = self._outcome_check(problem, samples)
+        robust = self.outcome_check = self._outcome_check(problem, samples)
         result = self._solve(problem, termination, np.random.default_rng(seed))
+        if result.plan is None and not robust.is_nominal and not result.unmovable \
+                and not termination.out_of_time():
+            # No plan holds under the samples (near the edge of the reach, say): a nominal
+            # plan, with its predicted success below robust_fraction, is still better than
+            # none, since the executor learns the object from its pokes and replans.
+            self.outcome_check = self._outcome_check(problem, ObjectSamples())
+            result = self._solve(problem, termination, np.random.default_rng(seed))
+            result.stats.nominal_fallback = True
         if result.plan is not None:
-            result.stats.predicted_success = self.outcome_check.success(
+            result.stats.predicted_success = robust.success(
                 result.plan.poses[-2], result.plan.actions[-1], result.plan.num_pokes == 1)
-        result.stats.robustness_pokes = self.outcome_check.checked_pokes
+        result.stats.robustness_pokes = robust.checked_pokes
         result.stats.planning_time_s = termination.elapsed()
         return result
 

@@ -60,6 +60,7 @@ class PlanningStats:
     predicted_success: float = math.nan  # fraction of object samples the last poke reaches
     # the goal in (NaN: not checked, robust_samples = 0)
     robustness_pokes: int = 0  # pokes re-simulated under the object samples
+    nominal_fallback: bool = False  # no plan passed the robustness checks: planned nominally
 
 
 @dataclass(frozen=True)

@@ -96,6 +96,11 @@ class OutcomeCheck:
                              list[PlanarPose | None]] = {}
         self.checked_pokes = 0
 
+    @property
+    def is_nominal(self) -> bool:
+        """True if nothing is checked: no samples (robust_samples 0, or no spread)."""
+        return not any(self._samples)
+
     def reaches_goal(self, start: PlanarPose, action: PokeAction, pose: PlanarPose,
                      first: bool) -> bool:
         """Whether the poke `action` from `start` (the plan's `first` poke or a later one),

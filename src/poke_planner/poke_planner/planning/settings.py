@@ -107,7 +107,8 @@ class PlannerSettings:
         0,
         'object samples (friction, mass) drawn from the uncertainty of the object model, under '
         'which the last poke must land in the goal and a poke near the edge of the reach must '
-        'not leave the object beyond it; 0 plans for the nominal object only',
+        'not leave the object beyond it (if no plan passes, the nominal object\'s plan is '
+        'returned, marked nominal_fallback); 0 plans for the nominal object only',
         0, 1000)
     robust_fraction: float = setting(
         0.9,
