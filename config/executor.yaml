@@ -29,6 +29,11 @@ executor_node:
     planner_timeout_s: 300.0
     # Longest wait for the plan_poke service to be available before a goal fails.
     planner_wait_s: 5.0
+    # The planner counts as gone, and the goal fails at once naming it, when its plan_poke
+    # service disappears during a request or its health on /diagnostics (1 Hz, also while it
+    # plans) has been silent this long. 3 s: three missed beats. A killed planner stays in
+    # the ROS graph until DDS discovery notices (10-20 s), so the beat is what tells.
+    planner_silence_s: 3.0
     # The arm driver (sim bridge) counts as gone when it has published no object pose and
     # no strike status for this long, or has not answered a strike (ACCEPTED or REFUSED)
     # within it. 5 s: poses come at >= 30 Hz, so this is many missed samples.

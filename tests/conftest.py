@@ -15,7 +15,6 @@ when a process of the stack dies.
 """
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -24,19 +23,11 @@ import pytest
 
 from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.tools.launcher import (
-    EXECUTOR, PLANNER, RECORDER, SIM_BRIDGE, NodeSpec, Stack, isolated_domain_id,
+    EXECUTOR, PLANNER, RECORDER, SIM_BRIDGE, NodeSpec, Stack,
 )
 from poke_planner.tools.stack_client import StackClient
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
-
-_domain_offsets = itertools.count()
-
-
-def next_domain_id() -> int:
-    """A domain per stack of this test process, so that stacks alive at once do not mix."""
-    return (isolated_domain_id() - 1 + 7 * next(_domain_offsets)) % 100 + 1
-
 
 def node_specs(scenario: str, sim: dict[str, Any], planner: dict[str, Any],
                executor: dict[str, Any]) -> dict[str, NodeSpec]:
@@ -57,7 +48,7 @@ def node_specs(scenario: str, sim: dict[str, Any], planner: dict[str, Any],
 
 def start_client(log_dir: Path, specs: dict[str, NodeSpec], scenario: str = 's1') -> StackClient:
     """Start `specs` (name -> node) in a domain of their own; their client, once all is up."""
-    stack = Stack(log_dir, domain_id=next_domain_id())
+    stack = Stack(log_dir)  # in a domain of its own (launcher.reserve_domain_id)
     try:
         for name, spec in specs.items():
             stack.start(spec, name)

@@ -13,6 +13,7 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.context import Context
 from rclpy.parameter import Parameter
 
+from poke_interfaces_py.domains import release_domain_id, reserve_domain_id
 from poke_interfaces_py.settings import SettingError
 from poke_planner.nodes.executor_node import ExecutorNode
 from poke_planner.nodes.planner_node import PlannerNode
@@ -25,9 +26,11 @@ pytestmark = pytest.mark.unit
 @pytest.fixture
 def context() -> Iterator[Context]:
     context = Context()
-    rclpy.init(context=context, domain_id=0)
+    domain = reserve_domain_id()
+    rclpy.init(context=context, domain_id=domain)
     yield context
     rclpy.try_shutdown(context=context)
+    release_domain_id(domain)
 
 
 def build(node_class: type, context: Context, **values: object):

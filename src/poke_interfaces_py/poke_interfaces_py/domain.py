@@ -134,6 +134,7 @@ class FailureCause(str, enum.Enum):
     REPLAN_LIMIT = 'REPLAN_LIMIT'  # more replans were needed than max_replans allows
     TIMEOUT = 'TIMEOUT'  # the goal, a plan or a strike took longer than allowed
     DRIVER = 'DRIVER'  # the arm driver went silent
+    PLANNER = 'PLANNER'  # the planner went away (its service or its health beat) mid-request
     INVALID_GOAL = 'INVALID_GOAL'  # the goal message broke the contract
     INTERNAL = 'INTERNAL'  # anything else: an unusable message, a missing parameter, a bug
 

@@ -20,6 +20,9 @@ PLANNER_GRAPH_TOPIC = '/poke_planner/graph'
 EXECUTOR_STATUS_TOPIC = '/poke_executor/status'
 EXECUTOR_CANCEL_SERVICE = '/poke_executor/cancel'
 SIM_RESET_SERVICE = '/poke_sim/reset'
+# SPEC §5's additions: planning can be abandoned; every node reports its health (REP 107).
+PLANNER_CANCEL_SERVICE = '/poke_planner/cancel'
+DIAGNOSTICS_TOPIC = '/diagnostics'
 
 # The executor <-> arm driver seam (see `poke_interfaces_py.strike_interface`).
 STRIKE_TOPIC = '/poke_sim/strike'
@@ -28,9 +31,13 @@ STRIKE_STATUS_TOPIC = '/poke_sim/strike_status'
 TOPICS = (
     GOAL_TOPIC, OBJECT_POSE_TOPIC, JOINT_STATES_TOPIC,
     PLANNER_PATH_TOPIC, PLANNER_POKE_SEQUENCE_TOPIC, PLANNER_STATUS_TOPIC, PLANNER_GRAPH_TOPIC,
-    EXECUTOR_STATUS_TOPIC, STRIKE_TOPIC, STRIKE_STATUS_TOPIC,
+    EXECUTOR_STATUS_TOPIC, STRIKE_TOPIC, STRIKE_STATUS_TOPIC, DIAGNOSTICS_TOPIC,
 )
-SERVICES = (PLAN_POKE_SERVICE, EXECUTOR_CANCEL_SERVICE, SIM_RESET_SERVICE)
+SERVICES = (PLAN_POKE_SERVICE, EXECUTOR_CANCEL_SERVICE, SIM_RESET_SERVICE,
+            PLANNER_CANCEL_SERVICE)
+
+# planner_node's health message on DIAGNOSTICS_TOPIC (with `request_id` while planning).
+PLANNER_IDLE, PLANNER_PLANNING = 'idle', 'planning'
 
 # DiagnosticStatus.name of each status stream.
 PLANNER_STATUS_NAME = 'poke_planner'

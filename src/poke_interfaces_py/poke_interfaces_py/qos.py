@@ -30,6 +30,9 @@ POSE_STREAM = _reliable(10, DurabilityPolicy.VOLATILE)
 COMMAND = _reliable(10, DurabilityPolicy.VOLATILE)
 """Commands (goals, strikes): each must arrive once; a stale one must not replay to a joiner."""
 
+HEALTH = _reliable(10, DurabilityPolicy.VOLATILE)
+"""/diagnostics: what diagnostic_updater and the aggregator use (reliable, volatile)."""
+
 TOPIC_QOS: dict[str, QoSProfile] = {
     names.PLANNER_PATH_TOPIC: LATCHED,
     names.PLANNER_POKE_SEQUENCE_TOPIC: LATCHED,
@@ -41,6 +44,7 @@ TOPIC_QOS: dict[str, QoSProfile] = {
     names.JOINT_STATES_TOPIC: POSE_STREAM,
     names.GOAL_TOPIC: COMMAND,
     names.STRIKE_TOPIC: COMMAND,
+    names.DIAGNOSTICS_TOPIC: HEALTH,
 }
 
 

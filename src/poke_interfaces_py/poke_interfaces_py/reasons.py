@@ -6,13 +6,18 @@ the nodes that say them and the tests that expect them agree on the words.
 """
 from __future__ import annotations
 
-from poke_interfaces_py.names import EXECUTOR_CANCEL_SERVICE, OBJECT_POSE_TOPIC
+from poke_interfaces_py.names import (
+    EXECUTOR_CANCEL_SERVICE, OBJECT_POSE_TOPIC, PLANNER_CANCEL_SERVICE,
+)
 
 PLANNER_BUSY = 'planner is busy with another request'
 """planner_node's INVALID_REQUEST while it plans another request (its status has busy=true)."""
 
 PLANNER_NO_POSE = f'no object pose received yet on {OBJECT_POSE_TOPIC}'
 """planner_node's INVALID_START for a request 'from the latest pose' before any arrived."""
+
+PLANNING_CANCELED = f'the request was abandoned on {PLANNER_CANCEL_SERVICE}'
+"""planner_node's NO_PLAN (status `canceled` true) of a request a client canceled."""
 
 GOAL_PREEMPTED = 'preempted by a new goal'
 """executor_node's CANCELED of a goal that a newer goal replaced."""

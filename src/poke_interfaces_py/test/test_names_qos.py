@@ -24,6 +24,8 @@ SPEC_NAMES = {
     'SIM_RESET_SERVICE': '/poke_sim/reset',
     'STRIKE_TOPIC': '/poke_sim/strike',
     'STRIKE_STATUS_TOPIC': '/poke_sim/strike_status',
+    'PLANNER_CANCEL_SERVICE': '/poke_planner/cancel',
+    'DIAGNOSTICS_TOPIC': '/diagnostics',
 }
 
 
@@ -64,6 +66,7 @@ def _settings(profile):
     (qos.STATUS, DurabilityPolicy.VOLATILE, 50),
     (qos.POSE_STREAM, DurabilityPolicy.VOLATILE, 10),
     (qos.COMMAND, DurabilityPolicy.VOLATILE, 10),
+    (qos.HEALTH, DurabilityPolicy.VOLATILE, 10),
 ])
 def test_profile_settings(profile, durability, depth):
     assert _settings(profile) == (
@@ -81,6 +84,7 @@ def test_profile_settings(profile, durability, depth):
     (names.JOINT_STATES_TOPIC, qos.POSE_STREAM),
     (names.GOAL_TOPIC, qos.COMMAND),
     (names.STRIKE_TOPIC, qos.COMMAND),
+    (names.DIAGNOSTICS_TOPIC, qos.HEALTH),
 ])
 def test_topic_profile(topic, profile):
     assert qos.qos_for(topic) is profile

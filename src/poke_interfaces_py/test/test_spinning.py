@@ -1,11 +1,11 @@
 """spin_until_shutdown: rclpy's shutdown race ends a spin like any other shutdown."""
-import os
 
 import pytest
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
+from poke_interfaces_py.domains import release_domain_id, reserve_domain_id
 from poke_interfaces_py.spinning import spin_until_shutdown
 
 pytestmark = pytest.mark.unit
@@ -30,11 +30,13 @@ def node(monkeypatch: pytest.MonkeyPatch):
     """A node in a private context on this host only, on a domain of this process's own."""
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     context = Context()
-    rclpy.init(context=context, domain_id=1 + os.getpid() % 100)
+    domain = reserve_domain_id()
+    rclpy.init(context=context, domain_id=domain)
     node = rclpy.create_node('spinning_test', context=context)
     yield node
     node.destroy_node()
     rclpy.try_shutdown(context=context)
+    release_domain_id(domain)
 
 
 def test_the_wait_set_error_after_a_shutdown_is_an_external_shutdown(node):

@@ -35,7 +35,7 @@ from poke_interfaces_py.reasons import PLANNER_NO_POSE as NO_POSE_REASON
 from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.nodes.planner_node import parameter_defaults
-from poke_planner.tools.launcher import PLANNER, NodeSpec, Stack, isolated_domain_id
+from poke_planner.tools.launcher import PLANNER, NodeSpec, Stack
 from poke_planner.tools.stack_client import StackClient
 
 pytestmark = pytest.mark.stack
@@ -79,9 +79,9 @@ def stamped(messages: list[Any], stamp_ns: int) -> Any | None:
 class PlannerHarness:
     """planner_node in its own process and the stack client, in one domain of their own."""
 
-    def __init__(self, log_dir: Path, domain_id: int, parameters: dict[str, Any]) -> None:
+    def __init__(self, log_dir: Path, parameters: dict[str, Any]) -> None:
         self.parameters = parameters
-        stack = Stack(log_dir, domain_id=domain_id)
+        stack = Stack(log_dir)
         params_file = (stack.install_dir / 'poke_planner' / 'share' / 'poke_planner'
                        / 'config' / 'planner.yaml')
         stack.start(NodeSpec('poke_planner', PLANNER, [str(params_file)], parameters))
@@ -121,8 +121,8 @@ class PlannerHarness:
 
 
 @contextmanager
-def running_planner(log_dir: Path, domain_id: int, **parameters: Any) -> Iterator[PlannerHarness]:
-    harness = PlannerHarness(log_dir, domain_id, {'scenario': 's1', **parameters})
+def running_planner(log_dir: Path, **parameters: Any) -> Iterator[PlannerHarness]:
+    harness = PlannerHarness(log_dir, {'scenario': 's1', **parameters})
     try:
         harness.stack_client.wait_ready(STARTUP_TIMEOUT_S)
         yield harness
@@ -130,16 +130,11 @@ def running_planner(log_dir: Path, domain_id: int, **parameters: Any) -> Iterato
         harness.close()
 
 
-@pytest.fixture(scope='module')
-def domain_id() -> int:
-    return isolated_domain_id()
-
-
 @pytest.fixture(scope='module', params=['pokerrt', 'pokerrt_star'])
-def planner(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory,
-            domain_id: int) -> Iterator[PlannerHarness]:
+def planner(request: pytest.FixtureRequest,
+            tmp_path_factory: pytest.TempPathFactory) -> Iterator[PlannerHarness]:
     """planner_node with each planner in turn: both serve the same contract."""
-    with running_planner(tmp_path_factory.mktemp('planner_node'), domain_id,
+    with running_planner(tmp_path_factory.mktemp('planner_node'),
                          time_budget_s=TIME_BUDGET_S, planner=request.param) as harness:
         yield harness
 
@@ -285,12 +280,11 @@ def test_request_while_busy_is_refused_at_once(planner: PlannerHarness) -> None:
 
 # --- timeouts, shutdown, start-up -----------------------------------------------------------
 
-def test_timeout_reports_its_graph_and_shutdown_stops_a_search(tmp_path: Path,
-                                                               domain_id: int) -> None:
+def test_timeout_reports_its_graph_and_shutdown_stops_a_search(tmp_path: Path) -> None:
     # A goal at the far end of robot 1's range: the search runs until its budget is spent.
     far = plan_request(goal=pose(1.1, 0.2), tolerance=0.03)
     # An integer for a number parameter is accepted (3 means 3.0 s).
-    with running_planner(tmp_path, domain_id + 100, time_budget_s=3) as harness:
+    with running_planner(tmp_path, time_budget_s=3) as harness:
         _, status = harness.call(far)
         assert_result(status, PlanResult.TIMEOUT)
         assert harness.spin_until(lambda: bool(harness.graphs), TOPIC_TIMEOUT_S)
@@ -315,9 +309,8 @@ BAD_PARAMETERS = {
 }
 
 
-def test_bad_parameters_stop_the_node_with_a_clear_error(tmp_path: Path,
-                                                         domain_id: int) -> None:
-    with Stack(tmp_path, domain_id=domain_id + 100) as stack:
+def test_bad_parameters_stop_the_node_with_a_clear_error(tmp_path: Path) -> None:
+    with Stack(tmp_path) as stack:
         processes = {name: stack.start(NodeSpec('poke_planner', 'planner_node', [str(PARAMS_FILE)],
                                                 parameters), name)
                      for name, (parameters, _) in BAD_PARAMETERS.items()}

@@ -11,7 +11,7 @@ from poke_interfaces_py.outcome import Infeasibility
 from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.planning.models.goal_distance import GoalDistanceField
 from poke_planner.planning.models.poke_dataset import load_or_compute_speed_map, load_or_generate
-from poke_planner.planning.models.pokes_to_go import PokesToGoMap
+from poke_planner.planning.models.pokes_to_go import MapStopped, PokesToGoMap
 from poke_planner.planning.models.strike_grid import RESOLUTION as STRIKE_CELL, StrikeGrid
 from poke_planner.planning.rollouts import Rollouts
 from poke_planner.planning.settings import PlannerSettings
@@ -128,6 +128,23 @@ def test_pokes_to_go_is_zero_in_the_goal_and_needs_more_pokes_farther_away(s1, m
     assert math.ceil(gap(s1, start.x, start.y) / dataset.max_displacement) <= from_start <= 6
     assert pokes.pokes_to_go(0.3, -0.05, 0.0) >= from_start
     assert math.isinf(pokes.pokes_to_go(5.0, 0.0, 0.0))
+
+
+def test_building_the_pokes_to_go_map_stops_when_asked(s1, models):
+    """A cancelled request does not wait for its goal's map (1-2 s): the build asks `stop`
+    as it goes and gives up at once."""
+    dataset, speed_map = models
+    field = GoalDistanceField(s1, s1.goal)
+    strikes = StrikeGrid(s1.table, s1.static_boxes(), speed_map, SETTINGS.d_extend)
+    asked = []
+
+    def stop_on_the_third_question() -> bool:
+        asked.append(True)
+        return len(asked) >= 3
+    with pytest.raises(MapStopped):
+        PokesToGoMap(s1.table, s1.goal, field, dataset, strikes, s1.poking_robot.base,
+                     SETTINGS.d_extend, SETTINGS.speed_margin, stop_on_the_third_question)
+    assert len(asked) == 3
 
 
 def test_strike_grid_reads_the_speed_map_and_a_wider_margin_only_removes_pokes(s1, models):

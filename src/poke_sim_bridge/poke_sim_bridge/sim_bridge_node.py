@@ -38,7 +38,8 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from poke_interfaces_py.conversions import (
     planar_pose_to_pose_stamped, stamp_to_ns, status_to_diagnostic,
 )
-from poke_interfaces_py.domain import PlanarPose, PokeAction, StrikeState
+from poke_interfaces_py.domain import Level, PlanarPose, PokeAction, StrikeState
+from poke_interfaces_py.health import HealthPublisher
 from poke_interfaces_py.names import (
     JOINT_STATES_TOPIC, OBJECT_POSE_TOPIC, SIM_RESET_SERVICE, STRIKE_STATUS_TOPIC, STRIKE_TOPIC,
 )
@@ -153,6 +154,7 @@ class SimBridgeNode(Node):
                                  qos_for(STRIKE_TOPIC), callback_group=commands)
         self.create_service(Trigger, SIM_RESET_SERVICE, self._on_reset, callback_group=commands)
         self.create_timer(1.0 / self._pose_rate_hz, self._publish_state)
+        self._health = HealthPublisher(self)
 
         self._worker = threading.Thread(target=self._work, name='pybullet_worker')
         self._worker.start()
@@ -160,6 +162,8 @@ class SimBridgeNode(Node):
             f"scenario '{self._scenario.name}', real_time_factor {self._real_time_factor}, "
             f'poses at {self._pose_rate_hz} Hz, disturbance '
             f"{'on' if self._disturbance.enabled else 'off'}")
+        self._health.update(Level.OK, 'ready', run=self._runs,
+                            disturbance=self._disturbance.enabled)
 
     # --- ROS callbacks (executor threads) --------------------------------------------------
     def _on_strike(self, msg: MultiDOFJointTrajectory) -> None:
@@ -251,6 +255,8 @@ class SimBridgeNode(Node):
             self._world.close()
             self._start_run()
             done.set_result(f'run {self._runs} started at the scenario start')
+            self._health.update(Level.OK, 'ready', run=self._runs,
+                                disturbance=self._disturbance.enabled)
         except Exception as exc:  # reported to the caller by _on_reset
             done.set_exception(exc)
         finally:

@@ -17,7 +17,11 @@ and `DriverClient` (the arm driver). For every goal:
    `goal_tolerance` parameter (> 0), so planner and executor test the same goal region.
    The pokes come from the latched poke sequence whose header.stamp is the answer's.
    A plan_poke answer without a plan ends FAILED with the reason the planner published on
-   /poke_planner/status; a refusal with `busy` true is retried until `planner_timeout_s`.
+   /poke_planner/status (the one whose `request_id` is the request's); a refusal with
+   `busy` true is retried until `planner_timeout_s`. A planner that goes away meanwhile
+   (its service gone, or its health on /diagnostics silent for `planner_silence_s`) ends the
+   goal FAILED at once, naming it; a goal that is preempted or canceled while it is planned
+   abandons its request on /poke_planner/cancel, so the next goal's planning starts at once.
 4. EXECUTING: poke k goes out on STRIKE_TOPIC (`strike_interface.strike_to_msg`, a new
    increasing stamp = strike id). A REFUSED strike (other than BUSY: the arm cannot make it
    from where the object rests) replans from the same pose; FAILED on STRIKE_STATUS_TOPIC
@@ -72,7 +76,8 @@ from std_srvs.srv import Trigger
 from poke_interfaces_py.conversions import (
     executor_status, planar_pose_to_pose_stamped, status_to_diagnostic,
 )
-from poke_interfaces_py.domain import ExecutorState, FailureCause
+from poke_interfaces_py.domain import ExecutorState, FailureCause, Level
+from poke_interfaces_py.health import HealthPublisher
 from poke_interfaces_py.names import (
     EXECUTOR_CANCEL_SERVICE, EXECUTOR_STATUS_TOPIC, GOAL_TOPIC, PLAN_POKE_SERVICE,
 )
@@ -126,6 +131,10 @@ class ExecutorParameters:
     planner_wait_s: float = setting(
         5.0, f'longest wait (s) for the {PLAN_POKE_SERVICE} service to be available',
         0.1, 3600.0)
+    planner_silence_s: float = setting(
+        3.0, 'the planner counts as gone after this long (s) without its health on '
+        '/diagnostics (1 Hz, also while it plans) during a request, or at once when its '
+        'service disappears', 0.1, 3600.0)
     driver_timeout_s: float = setting(
         5.0, 'the arm driver counts as gone after this long (s) without an object pose or a '
         'strike status, or without an answer to a strike', 0.1, 3600.0)
@@ -199,12 +208,14 @@ class ExecutorNode(Node):
         self._status_pub = self.create_publisher(
             DiagnosticStatus, EXECUTOR_STATUS_TOPIC, qos_for(EXECUTOR_STATUS_TOPIC))
         self._driver = DriverClient(self, group, self._changed, self.parameters.driver_timeouts)
-        self._planner = PlannerClient(self, group, self._changed, self.parameters.planner_node)
+        self._planner = PlannerClient(self, group, self._changed, self.parameters.planner_node,
+                                      self.parameters.planner_silence_s)
         self.create_subscription(PoseStamped, GOAL_TOPIC, self._on_goal,
                                  qos_for(GOAL_TOPIC), callback_group=group)
         self.create_service(Trigger, EXECUTOR_CANCEL_SERVICE, self._on_cancel,
                             callback_group=group)
 
+        self._health = HealthPublisher(self, group)
         self._publish(ExecutionReport(reason=IDLE_REASON))
         self._worker = threading.Thread(target=self._work, name='goal_worker')
         self._worker.start()
@@ -369,6 +380,8 @@ class ExecutorNode(Node):
 
     def _publish(self, report: ExecutionReport) -> None:
         self._status_pub.publish(status_to_diagnostic(executor_status(**asdict(report))))
+        self._health.update(Level.OK, report.state.value.lower(), pokes=report.pokes_executed,
+                            replans=report.replans)
 
 
 def main(args: list[str] | None = None) -> int:

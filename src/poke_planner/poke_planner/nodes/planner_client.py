@@ -16,7 +16,7 @@ import threading
 import time
 from collections.abc import Callable
 
-from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
@@ -25,6 +25,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.task import Future
+from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from poke_interfaces_py.conversions import (
@@ -32,7 +33,8 @@ from poke_interfaces_py.conversions import (
 )
 from poke_interfaces_py.domain import ExecutorState, FailureCause, PlanResult, PokePlan, Status
 from poke_interfaces_py.names import (
-    PLAN_POKE_SERVICE, PLANNER_POKE_SEQUENCE_TOPIC, PLANNER_STATUS_TOPIC,
+    DIAGNOSTICS_TOPIC, PLAN_POKE_SERVICE, PLANNER_CANCEL_SERVICE, PLANNER_IDLE,
+    PLANNER_POKE_SEQUENCE_TOPIC, PLANNER_STATUS_TOPIC,
 )
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.validation import ContractError, validate_pose_stamped
@@ -45,6 +47,16 @@ status) may take to arrive after the answer."""
 BUSY_RETRY_S = 0.5
 """Pause before asking a planner that was busy with another request again."""
 
+LOST_AFTER_S = 2.0
+"""A request still unanswered while the planner's health has said idle this long never
+reached it (sent just as a restarted planner came up, before DDS matched its service with
+this client, the request goes to the old one's endpoint): it is sent again. The planner
+says idle only after it has sent its answer, which arrives within milliseconds."""
+
+PARAMETER_RETRY_S = 1.0
+"""A parameter request unanswered for this long is sent again (get and set are idempotent),
+for the same reason as LOST_AFTER_S."""
+
 SEQUENCE_MEMORY = 8
 """Poke sequences kept by stamp, to match the planner's answers with."""
 
@@ -53,9 +65,12 @@ class PlannerClient:
     """plan_poke requests of one node, with the poke sequences and statuses that explain them."""
 
     def __init__(self, node: Node, group: CallbackGroup, changed: threading.Condition,
-                 planner_node: str) -> None:
+                 planner_node: str, silence_s: float) -> None:
         self._node = node
         self._planner_node = planner_node
+        self._silence_s = silence_s
+        self._heard: float | None = None  # last health of the planner on /diagnostics
+        self._idle_since: float | None = None  # since when its health says idle
         self._parameters = AsyncParameterClient(node, planner_node, callback_group=group)
         self._changed = changed  # guards the fields below; notified on news
         self._sequences: collections.OrderedDict[int, MultiDOFJointTrajectory] = \
@@ -66,7 +81,11 @@ class PlannerClient:
                                  callback_group=group)
         node.create_subscription(DiagnosticStatus, PLANNER_STATUS_TOPIC, self._on_status,
                                  qos_for(PLANNER_STATUS_TOPIC), callback_group=group)
+        node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics,
+                                 qos_for(DIAGNOSTICS_TOPIC), callback_group=group)
         self._client = node.create_client(GetPlan, PLAN_POKE_SERVICE, callback_group=group)
+        self._cancel_client = node.create_client(Trigger, PLANNER_CANCEL_SERVICE,
+                                                 callback_group=group)
 
     # --- callbacks ------------------------------------------------------------------------
     def _on_poke_sequence(self, msg: MultiDOFJointTrajectory) -> None:
@@ -86,6 +105,17 @@ class PlannerClient:
             self._statuses.append((time.monotonic(), status))
             self._changed.notify_all()
 
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name == self._planner_node:
+                with self._changed:
+                    self._heard = now = time.monotonic()
+                    if status.message != PLANNER_IDLE:
+                        self._idle_since = None
+                    elif self._idle_since is None:
+                        self._idle_since = now
+                    self._changed.notify_all()
+
     def _notify(self, *_: object) -> None:
         with self._changed:
             self._changed.notify_all()
@@ -100,21 +130,32 @@ class PlannerClient:
              f'the planner is not available: no {PLAN_POKE_SERVICE} service within '
              f'{service_wait_s:g} s')
         request = GetPlan.Request(start=start, goal=goal, tolerance=tolerance)
+        request_id = stamp_to_ns(start.header.stamp)
         while True:
             sent = time.monotonic()
             future = self._client.call_async(request)
             future.add_done_callback(self._notify)
+            lost = False
             try:
-                wait(lambda: future.done() or None, deadline,
-                     f'the planner did not answer within {timeout_s:g} s')
+                lost = wait(lambda: future.done() or self._gone(sent) or self._lost(sent),
+                            deadline, f'the planner did not answer within {timeout_s:g} s') \
+                    and not future.done()
             finally:
                 if not future.done():
                     self._client.remove_pending_request(future)
+                    if not lost and self._cancel_client.service_is_ready():
+                        # The goal ended while it was planned: abandon the request.
+                        self._cancel_client.call_async(Trigger.Request())
+            if lost:
+                self._node.get_logger().warning(
+                    f'{self._planner_node} is idle but never answered request {request_id}: '
+                    'sending it again')
+                continue
             path = future.result().plan
             if path.poses:
                 return self._plan_of(path, wait)
-            status = wait(lambda: self._failure_since(sent), time.monotonic() + DELIVERY_WAIT_S,
-                          None)
+            status = wait(lambda: self._failure_of(request_id, sent),
+                          time.monotonic() + DELIVERY_WAIT_S, None)
             if status is None:
                 raise GoalEnded(ExecutorState.FAILED, 'the planner answered without a plan '
                                 'and published no status saying why')
@@ -154,16 +195,46 @@ class PlannerClient:
         wait(lambda: self._parameters.services_are_ready() or None, deadline,
              f'the parameter services of {self._planner_node} are not available within '
              f'{timeout_s:g} s')
-        future = call()
-        future.add_done_callback(self._notify)
-        wait(lambda: future.done() or None, deadline,
-             f'{self._planner_node} did not answer a parameter request within {timeout_s:g} s')
-        return future
+        while True:
+            future = call()
+            future.add_done_callback(self._notify)
+            retry = min(time.monotonic() + PARAMETER_RETRY_S, deadline)
+            wait(lambda: future.done() or None, retry,
+                 None if retry < deadline else
+                 f'{self._planner_node} did not answer a parameter request within '
+                 f'{timeout_s:g} s')
+            if future.done():
+                return future
 
-    def _failure_since(self, sent: float) -> Status | None:
-        """The first failure status of the planner received after `sent` (under the lock)."""
+    def _gone(self, sent: float) -> None:
+        """Raise GoalEnded(FAILED, PLANNER) if the planner has gone during a request sent at
+        `sent`: its service left the graph, or its health beat (once heard) stopped for
+        `silence_s` (a killed process stays in the graph until discovery notices). Under the
+        lock."""
+        if not self._client.service_is_ready():
+            raise GoalEnded(ExecutorState.FAILED, f'the planner ({self._planner_node}) is '
+                            f'gone: {PLAN_POKE_SERVICE} disappeared during the request',
+                            FailureCause.PLANNER)
+        if self._heard is not None and \
+                time.monotonic() - max(self._heard, sent) > self._silence_s:
+            raise GoalEnded(ExecutorState.FAILED, f'the planner ({self._planner_node}) is '
+                            f'gone: no health from it on {DIAGNOSTICS_TOPIC} for '
+                            f'{self._silence_s:g} s during the request', FailureCause.PLANNER)
+
+    def _lost(self, sent: float) -> bool | None:
+        """True if the planner's health has said idle for LOST_AFTER_S since a request sent
+        at `sent` that it has not answered: the request never reached it (under the lock)."""
+        if self._idle_since is not None and \
+                time.monotonic() - max(self._idle_since, sent) >= LOST_AFTER_S:
+            return True
+        return None
+
+    def _failure_of(self, request_id: int, sent: float) -> Status | None:
+        """The planner's failure status of request `request_id` sent at `sent` (a busy retry
+        sends the same request again), under the lock."""
         return next((s for t, s in self._statuses
-                     if t >= sent and s.message != PlanResult.SUCCESS.value), None)
+                     if t >= sent and s.message != PlanResult.SUCCESS.value
+                     and s.values.get('request_id') == str(request_id)), None)
 
     def _plan_of(self, path: Path, wait: Wait) -> PokePlan:
         """The plan of a plan_poke answer: its poses and the poke sequence of its stamp."""

@@ -4,12 +4,22 @@ A thin adapter around the ROS-free planning library (SPEC §5): it turns a reque
 `PlanningProblem` for its scenario, calls `Planner.solve` and publishes the answer:
 - the response's `plan.poses` = [start, pose after poke 1, ...], empty on failure;
 - a status on /poke_planner/status for every request, good or bad (`result`, `reason`,
-  `planning_time_s`, `num_pokes`, `num_nodes`, then `busy`, `simulated_pokes`, `planner`,
-  `seed`); `busy` is true only for the refusal of a request that arrived while another
-  was being planned, so a client can tell "try again" from "cannot be planned";
+  `planning_time_s`, `num_pokes`, `num_nodes`, then `request_id`, `busy`,
+  `simulated_pokes`, `planner`, `seed`); `request_id` is the request's start.header.stamp
+  in integer nanoseconds (a client that stamps its requests apart tells the answers apart);
+  `busy` is true only for the refusal of a request that arrived while another was being
+  planned, so a client can tell "try again" from "cannot be planned";
 - on success the plan on /poke_planner/path and /poke_planner/poke_sequence with one
   header.stamp; the planning graph on /poke_planner/graph whenever the planner searched
   (SUCCESS, and also TIMEOUT or NO_PLAN, where the graph shows how far the search got).
+
+/poke_planner/cancel (Trigger) abandons the request being planned: the search stops at its
+next termination check and the request is answered with an empty plan, NO_PLAN and
+`canceled` true. Whatever goes wrong inside a request, it is answered: an unexpected
+exception becomes NO_PLAN with `internal_error` true, the exception as its reason, and the
+traceback in the log. The node's health goes to /diagnostics at 1 Hz and on change
+(`idle`, or `planning` with the request_id), also while it plans: the executor takes a
+silent beat for a planner that is gone.
 
 Start of a request: `start.header.frame_id == ''` means the latest /poke/object_pose
 (INVALID_START if none has arrived or it breaks the contract). Other starts and all goals
@@ -55,6 +65,7 @@ from __future__ import annotations
 import dataclasses
 import threading
 import time
+import traceback
 from dataclasses import dataclass
 
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -68,20 +79,23 @@ from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Header
+from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from poke_interfaces_py.conversions import (
-    plan_to_path, plan_to_poke_sequence, planner_status, status_to_diagnostic,
+    plan_to_path, plan_to_poke_sequence, planner_status, stamp_to_ns, status_to_diagnostic,
 )
-from poke_interfaces_py.domain import PlanarPose, PlanResult
+from poke_interfaces_py.domain import Level, PlanarPose, PlanResult
+from poke_interfaces_py.health import HealthPublisher
 from poke_interfaces_py.names import (
-    OBJECT_POSE_TOPIC, PLAN_POKE_SERVICE, PLANNER_GRAPH_TOPIC, PLANNER_PATH_TOPIC,
-    PLANNER_POKE_SEQUENCE_TOPIC, PLANNER_STATUS_TOPIC, WORLD_FRAME,
+    OBJECT_POSE_TOPIC, PLAN_POKE_SERVICE, PLANNER_CANCEL_SERVICE, PLANNER_GRAPH_TOPIC,
+    PLANNER_IDLE, PLANNER_PATH_TOPIC, PLANNER_PLANNING, PLANNER_POKE_SEQUENCE_TOPIC,
+    PLANNER_STATUS_TOPIC, WORLD_FRAME,
 )
 from poke_interfaces_py.parameters import declare_parameters, declare_settings
 from poke_interfaces_py.qos import qos_for
-from poke_interfaces_py.reasons import PLANNER_BUSY, PLANNER_NO_POSE
+from poke_interfaces_py.reasons import PLANNER_BUSY, PLANNER_NO_POSE, PLANNING_CANCELED
 from poke_interfaces_py.scenario import GoalRegion, Scenario
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.settings import SettingError, SettingSpec, setting, setting_specs
@@ -157,14 +171,15 @@ class _Rejection(Exception):
 
 
 class _StoppableTermination(Termination):
-    """A request's time budget and node cap, cut short when `stop` is set (shutdown)."""
+    """A request's time budget and node cap, cut short when any of `stops` is set (shutdown,
+    /poke_planner/cancel)."""
 
-    def __init__(self, settings: PlannerSettings, stop: threading.Event) -> None:
+    def __init__(self, settings: PlannerSettings, *stops: threading.Event) -> None:
         super().__init__(settings.time_budget_s, settings.max_nodes)
-        self._stop = stop
+        self._stops = stops
 
     def out_of_time(self) -> bool:
-        return self._stop.is_set() or super().out_of_time()
+        return any(stop.is_set() for stop in self._stops) or super().out_of_time()
 
 
 def _validated_pose(msg: PoseStamped, label: str, result: PlanResult) -> PlanarPose:
@@ -189,9 +204,11 @@ class PlannerNode(Node):
         self.settings: PlannerSettings = self.planner.settings
         self._busy = threading.Lock()
         self._stop = threading.Event()
+        self._cancel = threading.Event()  # set by /poke_planner/cancel while busy
         self._latest_pose: PoseStamped | None = None
 
         group = ReentrantCallbackGroup()
+        self._health = HealthPublisher(self, group)
         self._status_pub = self.create_publisher(
             DiagnosticStatus, PLANNER_STATUS_TOPIC, qos_for(PLANNER_STATUS_TOPIC))
         self._path_pub = self.create_publisher(
@@ -210,6 +227,9 @@ class PlannerNode(Node):
                                f'cache, {cache_dir()})')
         self.create_service(GetPlan, PLAN_POKE_SERVICE, self._on_plan_poke,
                             callback_group=group)
+        self.create_service(Trigger, PLANNER_CANCEL_SERVICE, self._on_cancel,
+                            callback_group=group)
+        self._health.update(Level.OK, PLANNER_IDLE, planner=self.planner.name)
         self.get_logger().info(
             f'ready: {self.planner.name} in scenario {self.scenario.name} (time budget '
             f'{self.settings.time_budget_s:g} s, seed {self.settings.seed}), serving '
@@ -270,18 +290,43 @@ class PlannerNode(Node):
                 return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
+    def _on_cancel(self, request: Trigger.Request,
+                   response: Trigger.Response) -> Trigger.Response:
+        """Abandon the request being planned: it is answered at once with an empty plan."""
+        response.success = self._busy.locked()
+        if response.success:
+            self._cancel.set()
+        response.message = 'abandoning the request being planned' if response.success else \
+            'no request is being planned'
+        return response
+
     def _on_plan_poke(self, request: GetPlan.Request,
                       response: GetPlan.Response) -> GetPlan.Response:
-        """Plan in this worker thread, or refuse at once while another request is planned."""
+        """Plan in this worker thread, or refuse at once while another request is planned.
+        Whatever happens inside, the request is answered."""
+        request_id = stamp_to_ns(request.start.header.stamp)
         if not self._busy.acquire(blocking=False):
             return self._answer(PlanningResult(PlanResult.INVALID_REQUEST, PLANNER_BUSY), None,
-                                response, busy=True)
+                                response, request_id, busy=True)
+        self._health.update(Level.OK, PLANNER_PLANNING, planner=self.planner.name,
+                            request_id=request_id)
         try:
             result, problem = self._plan(request)
             if self._stop.is_set() or not self.context.ok():
                 return response  # shutting down: the search was cut short, nobody to tell
-            return self._answer(result, problem, response)
+            canceled = self._cancel.is_set()
+            if canceled:
+                result = dataclasses.replace(result, status=PlanResult.NO_PLAN, plan=None,
+                                             reason=PLANNING_CANCELED)
+            return self._answer(result, problem, response, request_id, canceled=canceled)
+        except Exception as exc:  # a bug must answer the request, not leave it hanging
+            self.get_logger().error(f'request {request_id} failed on an internal error:\n'
+                                    f'{traceback.format_exc()}')
+            return self._answer(PlanningResult(PlanResult.NO_PLAN, f'internal error: {exc!r}'),
+                                None, GetPlan.Response(), request_id, internal_error=True)
         finally:
+            self._cancel.clear()  # a cancel is for the request it arrived during
+            self._health.update(Level.OK, PLANNER_IDLE, planner=self.planner.name)
             self._busy.release()
 
     # --- request and answer ---------------------------------------------------------------
@@ -299,7 +344,7 @@ class PlannerNode(Node):
         self.get_logger().info(
             f'planning from ({start.x:.3f}, {start.y:.3f}, yaw {start.yaw:.2f}) to '
             f'({gx:.3f}, {gy:.3f}) ± {problem.goal.tolerance:.3f} m')
-        termination = _StoppableTermination(self.settings, self._stop)
+        termination = _StoppableTermination(self.settings, self._stop, self._cancel)
         return self.planner.solve(problem, termination), problem
 
     def _apply_object_dynamics(self) -> None:
@@ -333,8 +378,10 @@ class PlannerNode(Node):
                               PlanResult.INVALID_START)
 
     def _answer(self, result: PlanningResult, problem: PlanningProblem | None,
-                response: GetPlan.Response, busy: bool = False) -> GetPlan.Response:
-        """Fill the response and publish plan, graph and status; the status goes last."""
+                response: GetPlan.Response, request_id: int,
+                **flags: bool) -> GetPlan.Response:
+        """Fill the response and publish plan, graph and status; the status goes last. `flags`
+        (busy, canceled, internal_error) go into the status."""
         stamp = self.get_clock().now().to_msg()
         height = self.scenario.object.half_height
         response.plan.header = Header(stamp=stamp, frame_id=WORLD_FRAME)
@@ -347,14 +394,17 @@ class PlannerNode(Node):
         num_pokes = 0 if result.plan is None else result.plan.num_pokes
         stats = result.stats
         status = planner_status(result.status, result.reason, stats.planning_time_s, num_pokes,
-                                stats.num_nodes, busy=busy, simulated_pokes=stats.simulated_pokes,
+                                stats.num_nodes, request_id=request_id,
+                                busy=flags.get('busy', False),
+                                simulated_pokes=stats.simulated_pokes,
                                 planner=self.planner.name, seed=self.settings.seed,
                                 object_friction=self.scenario.object.friction,
                                 object_mass=self.scenario.object.mass,
                                 predicted_success=stats.predicted_success,
                                 robustness_pokes=stats.robustness_pokes,
                                 nominal_fallback=stats.nominal_fallback,
-                                unmovable=result.unmovable)
+                                unmovable=result.unmovable,
+                                **{k: v for k, v in flags.items() if k != 'busy'})
         self._status_pub.publish(status_to_diagnostic(status))
         summary = f'{result.status.value} in {stats.planning_time_s:.2f} s: {result.reason}'
         if result.succeeded:

@@ -32,11 +32,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from poke_interfaces_py.domain import PlanarPose, PokeAction
+from poke_interfaces_py.domain import PlanarPose, PlanResult, PokeAction
 from poke_interfaces_py.geometry import distance
 from poke_interfaces_py.outcome import Infeasibility, PokeOutcome
 from poke_interfaces_py.scenario import GoalRegion, Scenario
@@ -44,7 +45,7 @@ from poke_planner.planning.models.goal_distance import GoalDistanceField
 from poke_planner.planning.models.poke_dataset import (
     PokeDataset, load_or_compute_speed_map, load_or_generate,
 )
-from poke_planner.planning.models.pokes_to_go import PokesToGoMap
+from poke_planner.planning.models.pokes_to_go import MapStopped, PokesToGoMap
 from poke_planner.planning.models.strike_grid import StrikeGrid
 from poke_planner.planning.models.strike_speed_map import RADII, StrikeSpeedMap
 from poke_planner.planning.pokerrt import MIN_PROGRESS, PokeRRT
@@ -177,21 +178,27 @@ class PokeRRTStar(PokeRRT):
                            _ObjectModels(None, None))
         self._dataset, self._goal_maps = current.dataset, current.goal_maps
 
-    def goal_maps(self, goal: GoalRegion) -> tuple[GoalDistanceField, PokesToGoMap]:
+    def goal_maps(self, goal: GoalRegion, stop: Callable[[], bool] | None = None
+                  ) -> tuple[GoalDistanceField, PokesToGoMap]:
         """The distance field and pokes-to-go map of `goal`, kept while requests ask for the
-        same goal (building them takes one to two seconds)."""
+        same goal (building them takes one to two seconds; MapStopped once `stop()`)."""
         if self._goal_maps is None or self._goal_maps[0] != goal:
             field_ = GoalDistanceField(self.scenario, goal)
             pokes_to_go = PokesToGoMap(self.scenario.table, goal, field_, self.dataset,
                                        self.strike_grid, self.scenario.poking_robot.base,
-                                       self.settings.d_extend, self.settings.speed_margin)
+                                       self.settings.d_extend, self.settings.speed_margin,
+                                       stop or (lambda: False))
             self._goal_maps = (goal, field_, pokes_to_go)
         return self._goal_maps[1], self._goal_maps[2]
 
     def _solve(self, problem: PlanningProblem, termination: Termination,
                rng: np.random.Generator) -> PlanningResult:
-        field_, pokes_to_go = self.goal_maps(problem.goal)
         stats = PlanningStats()
+        try:
+            field_, pokes_to_go = self.goal_maps(problem.goal, termination.out_of_time)
+        except MapStopped:
+            return PlanningResult(PlanResult.TIMEOUT, 'stopped while the goal maps were built',
+                                  stats=stats)
         for yaw_weight in dict.fromkeys((self.settings.rewire_yaw_weight,
                                          self.settings.retry_rewire_yaw_weight)):
             search = _Search(problem, termination,

@@ -4,9 +4,11 @@ The planner plans for the object's estimated friction and mass, but the estimate
 spread. `OutcomeCheck` re-simulates the pokes that decide a plan's outcome under K samples
 of the object drawn from that spread (the same K for a whole request: common random
 numbers, so two pokes are compared under the same objects):
-- a poke that lands in the goal region counts as reaching it only if it does so in at least
-  `robust_fraction` of the samples (the plan's `predicted_success` is that fraction for its
-  last poke). A last poke that comes after others is checked under the spread the executor
+- a poke that lands in the goal region counts as reaching it only if it lands at least
+  `goal_margin` inside it in at least `robust_fraction` of the samples (the plan's
+  `predicted_success` is the fraction that lands in the region itself, for its last poke):
+  what the samples leave out (tracker noise, friction that varies over the table, the
+  estimate's own error) then still leaves the object in the region. A last poke that comes after others is checked under the spread the executor
   will have left by then, at most `learnt_spread` of the estimate (it learns the object from
   every poke: within about 5 % after two), not under today's: planned under a prior of
   +-30 %, no last poke into S6's goal beyond the reach would ever pass;
@@ -88,9 +90,12 @@ class OutcomeCheck:
 
     def __init__(self, rollouts: Rollouts, goal: GoalRegion, now: list[Dynamics],
                  later: list[Dynamics], fraction: float, base: tuple[float, float],
-                 reach: float) -> None:
-        """`now`: samples for a plan's first poke; `later`: for the pokes after it."""
+                 reach: float, goal_margin: float = 0.0) -> None:
+        """`now`: samples for a plan's first poke; `later`: for the pokes after it. A sample
+        counts as reaching the goal `goal_margin` inside its region (at most half of it)."""
         self._rollouts, self._goal, self._samples = rollouts, goal, (now, later)
+        self._target = GoalRegion(goal.position,
+                                  goal.tolerance - min(goal_margin, goal.tolerance / 2.0))
         self._fraction, self._base, self._reach = fraction, base, reach
         self._outcomes: dict[tuple[PlanarPose, PokeAction, bool],
                              list[PlanarPose | None]] = {}
@@ -107,8 +112,8 @@ class OutcomeCheck:
         nominally resting at `pose`, counts as reaching the goal region."""
         if not self._goal.contains(pose):
             return False
-        return not self._samples[not first] or self.success(start, action, first) >= \
-            self._fraction
+        return not self._samples[not first] or \
+            self._landed(start, action, first, self._target) >= self._fraction
 
     def keeps_within_reach(self, start: PlanarPose, action: PokeAction, pose: PlanarPose,
                            first: bool) -> bool:
@@ -127,8 +132,13 @@ class OutcomeCheck:
         samples: not checked)."""
         if not self._samples[not first]:
             return math.nan
+        return self._landed(start, action, first, self._goal)
+
+    def _landed(self, start: PlanarPose, action: PokeAction, first: bool,
+                region: GoalRegion) -> float:
+        """Fraction of the samples in which the poke ends in `region`."""
         ends = self._sampled(start, action, first)
-        return sum(end is not None and self._goal.contains(end) for end in ends) / len(ends)
+        return sum(end is not None and region.contains(end) for end in ends) / len(ends)
 
     def _within(self, pose: PlanarPose, reach: float) -> bool:
         return math.hypot(pose.x - self._base[0], pose.y - self._base[1]) <= reach

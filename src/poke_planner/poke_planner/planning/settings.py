@@ -115,6 +115,12 @@ class PlannerSettings:
         'fraction of the object samples in which a last poke must land in the goal region '
         '(and a poke near the edge of the reach keep the object within it)',
         0.0, 1.0)
+    robust_goal_margin: float = setting(
+        0.0,
+        'a last poke counts as landing in the goal region under a sample only this far inside '
+        'it (m; at most half the tolerance), for what the samples leave out: tracker noise, '
+        'friction that varies over the table, the error of the estimate',
+        0.0, 1.0)
     robust_learnt_spread: float = setting(
         0.05,
         'relative spread of friction and mass at most assumed for a last poke that follows '

@@ -1,7 +1,7 @@
 """The stack's recordable topics and their message types (SPEC §5 and the strike seam)."""
 from __future__ import annotations
 
-from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as PathMsg
 from sensor_msgs.msg import JointState
@@ -21,6 +21,7 @@ TOPIC_TYPES: dict[str, type] = {
     names.EXECUTOR_STATUS_TOPIC: DiagnosticStatus,
     names.STRIKE_TOPIC: MultiDOFJointTrajectory,
     names.STRIKE_STATUS_TOPIC: DiagnosticStatus,
+    names.DIAGNOSTICS_TOPIC: DiagnosticArray,
 }
 """Message type of every contract topic (SPEC §5 and the strike seam)."""
 

@@ -2,7 +2,7 @@
 
 ros2launch is not on PyPI, so `make demo` and the integration tests use this small launcher:
 it runs `install/<pkg>/lib/<pkg>/<exe>` (exactly what `ros2 run` executes) with
-`--ros-args` parameters, in an isolated DDS domain, logs each process to a file, and stops
+`--ros-args` parameters, in a DDS domain reserved for the run (`reserve_domain_id`), logs each process to a file, and stops
 everything with SIGINT, then SIGTERM, then SIGKILL.
 """
 from __future__ import annotations
@@ -15,14 +15,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from poke_interfaces_py.domains import release_domain_id, reserve_domain_id
+
 SIM_BRIDGE, PLANNER, EXECUTOR, RECORDER = (
     'sim_bridge_node', 'planner_node', 'executor_node', 'recorder_node')
 """The stack's executables, which are also the names its processes are started under."""
-
-
-def isolated_domain_id() -> int:
-    """A ROS_DOMAIN_ID in [1, 100] derived from this process id, so parallel runs don't mix."""
-    return 1 + os.getpid() % 100
 
 
 def find_install_dir() -> Path:
@@ -64,13 +61,15 @@ class NodeSpec:
 
 
 class Stack:
-    """The processes of one run, all in one DDS domain; a context manager that stops them."""
+    """The processes of one run, all in one DDS domain (reserved for it unless given, and
+    given back by `stop_all`); a context manager that stops them."""
 
     def __init__(self, log_dir: Path, domain_id: int | None = None,
                  install_dir: Path | None = None) -> None:
         self.log_dir = Path(log_dir)
         self.log_dir.mkdir(parents=True, exist_ok=True)
-        self.domain_id = isolated_domain_id() if domain_id is None else domain_id
+        self._owns_domain = domain_id is None
+        self.domain_id = reserve_domain_id() if domain_id is None else domain_id
         self.install_dir = find_install_dir() if install_dir is None else install_dir
         self.processes: dict[str, subprocess.Popen] = {}
         self.started: dict[str, NodeSpec] = {}  # every process ever started, by name
@@ -113,7 +112,11 @@ class Stack:
         process.wait(timeout=10.0)
 
     def stop_all(self, timeout: float = 10.0) -> dict[str, int | None]:
-        return {name: self.stop(name, timeout) for name in list(self.processes)[::-1]}
+        """Stop every process (the last started first) and give back a reserved domain."""
+        codes = {name: self.stop(name, timeout) for name in list(self.processes)[::-1]}
+        if self._owns_domain:
+            release_domain_id(self.domain_id)
+        return codes
 
     def log_text(self, name: str) -> str:
         return (self.log_dir / f'{name}.log').read_text(errors='replace')

@@ -23,7 +23,7 @@ from typing import Any
 
 import rclpy
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, Quaternion
 from nav_msgs.msg import Path as PathMsg
 from nav_msgs.srv import GetPlan
@@ -42,7 +42,8 @@ from poke_interfaces_py.conversions import (
 )
 from poke_interfaces_py.domain import ExecutorState, PlanarPose, PokeAction, Status, StrikeState
 from poke_interfaces_py.names import (
-    EXECUTOR_CANCEL_SERVICE, EXECUTOR_STATUS_TOPIC, GOAL_TOPIC, JOINT_STATES_TOPIC,
+    DIAGNOSTICS_TOPIC, EXECUTOR_CANCEL_SERVICE, EXECUTOR_STATUS_TOPIC, GOAL_TOPIC,
+    JOINT_STATES_TOPIC,
     OBJECT_POSE_TOPIC, PLAN_POKE_SERVICE, PLANNER_GRAPH_TOPIC, PLANNER_PATH_TOPIC,
     PLANNER_POKE_SEQUENCE_TOPIC, PLANNER_STATUS_TOPIC, SIM_RESET_SERVICE, STRIKE_STATUS_TOPIC,
     STRIKE_TOPIC, WORLD_FRAME,
@@ -112,6 +113,7 @@ class StackClient:
         self.paths: list[PathMsg] = []
         self.sequences: list[MultiDOFJointTrajectory] = []
         self.graphs: list[MarkerArray] = []
+        self.health: list[tuple[float, Status]] = []  # (receipt time, a node's /diagnostics)
         self._goal: tuple[float, float] | None = None
         self.goal_mark = 0
         """Index in `statuses` of the first status received after the last goal was sent."""
@@ -142,6 +144,8 @@ class StackClient:
                 MultiDOFJointTrajectory, PLANNER_POKE_SEQUENCE_TOPIC, _keeping(self.sequences)),
             PLANNER_GRAPH_TOPIC: self._subscribe(MarkerArray, PLANNER_GRAPH_TOPIC,
                                                  _keeping(self.graphs)),
+            DIAGNOSTICS_TOPIC: self._subscribe(DiagnosticArray, DIAGNOSTICS_TOPIC,
+                                               self._on_health),
         }
         self.plan_client = node.create_client(GetPlan, PLAN_POKE_SERVICE)
         self.reset_client = node.create_client(Trigger, SIM_RESET_SERVICE)
@@ -154,6 +158,14 @@ class StackClient:
 
     def _subscribe(self, kind: type, topic: str, callback: Callable[[Any], None]) -> Any:
         return self.node.create_subscription(kind, topic, callback, qos_for(topic))
+
+    def _on_health(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            _bounded_append(self.health, (time.monotonic(), diagnostic_to_status(status)))
+
+    def health_of(self, node_name: str, since: float = 0.0) -> list[Status]:
+        """The /diagnostics statuses of one node received after the monotonic `since`."""
+        return [s for t, s in self.health if t >= since and s.name == node_name]
 
     def _on_pose(self, msg: PoseStamped) -> None:
         _bounded_append(self.poses, (time.monotonic(), msg))

@@ -14,6 +14,7 @@ which pokes the arm can make depends on which way the object faces. Predictions 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -32,13 +33,25 @@ MAX_POKES = 20  # value iteration stops here; cells needing more count as unreac
 UNREACHED = 255  # a byte count that stands for "no poke sequence found"
 
 
+class MapStopped(Exception):
+    """Building a map was stopped (the request it was for was cancelled or ran out of time)."""
+
+
+def _never() -> bool:
+    return False
+
+
 class PokesToGoMap:
     """Fewest predicted pokes from each pose to the goal region (inf: none found)."""
 
     def __init__(self, table: Table, goal: GoalRegion, field: GoalDistanceField,
                  dataset: PokeDataset, strikes: StrikeGrid, base: tuple[float, float, float],
-                 d_extend: float, speed_margin: float) -> None:
+                 d_extend: float, speed_margin: float,
+                 stop: Callable[[], bool] = _never) -> None:
+        """Builds the map (1-2 s for S1): MapStopped as soon as `stop()` says so (it is asked
+        every yaw bin and every sweep, a tenth of a second apart)."""
         self._table = table
+        self._stop = stop
         grid = TableGrid.over(table, RESOLUTION)
         self._nx, self._ny, cx, cy = grid.nx, grid.ny, grid.x, grid.y
         cells = self._nx * self._ny
@@ -59,6 +72,7 @@ class PokesToGoMap:
         # (-1: into the goal, -2: unusable).
         landings = []
         for k in range(YAWS):
+            self._check_stop()
             origin = PlanarPose(0.0, 0.0, self._yaw(k))
             moved = dataset.predict(origin)
             striking_x, striking_y, direction = dataset.strikes(origin, d_extend)
@@ -80,6 +94,10 @@ class PokesToGoMap:
             landing[starts, pokes] = np.where(reached, -1, np.where(on_grid, state, -2))
             landings.append(landing)
         self._iterate(landings)
+
+    def _check_stop(self) -> None:
+        if self._stop():
+            raise MapStopped
 
     @staticmethod
     def _yaw(k: int) -> float:
@@ -105,6 +123,7 @@ class PokesToGoMap:
         millions of landings dominate, and bytes read and compare faster than floats."""
         pokes = np.where(np.isfinite(self._pokes), self._pokes, UNREACHED).astype(np.uint8)
         for _ in range(MAX_POKES):
+            self._check_stop()
             # Index -1 (into the goal) reads 0, index -2 (unusable) reads UNREACHED.
             extended = np.concatenate([pokes.ravel(), np.array([UNREACHED, 0], dtype=np.uint8)])
             changed = False

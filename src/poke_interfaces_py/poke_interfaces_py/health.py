@@ -1,0 +1,48 @@
+"""Every node's health on /diagnostics (REP 107, SPEC §5): one DiagnosticStatus named after
+the node, published at 1 Hz and at once on every change.
+
+The 1 Hz beat is also how a node tells its peers that it is alive: the executor counts the
+planner as gone once its beat has stopped (a killed process leaves its service in the ROS
+graph for as long as DDS discovery takes to notice, 10-20 s).
+"""
+from __future__ import annotations
+
+import threading
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.callback_groups import CallbackGroup
+from rclpy.node import Node
+
+from poke_interfaces_py.conversions import make_status, status_to_diagnostic
+from poke_interfaces_py.domain import Level, Status
+from poke_interfaces_py.names import DIAGNOSTICS_TOPIC
+from poke_interfaces_py.qos import qos_for
+
+HEALTH_PERIOD_S = 1.0
+
+
+class HealthPublisher:
+    """A node's health: `update` it whenever it changes; it is repeated every second."""
+
+    def __init__(self, node: Node, group: CallbackGroup | None = None) -> None:
+        self._node = node
+        self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
+                                                qos_for(DIAGNOSTICS_TOPIC))
+        self._lock = threading.Lock()
+        self._status = Status(node.get_name(), 'starting', Level.OK)
+        node.create_timer(HEALTH_PERIOD_S, self.publish, callback_group=group)
+
+    def update(self, level: Level, message: str, **values: object) -> None:
+        """The node's health from now on; published at once if it changed."""
+        status = make_status(self._node.get_name(), message, level, values)
+        with self._lock:
+            changed, self._status = status != self._status, status
+        if changed:
+            self.publish()
+
+    def publish(self) -> None:
+        with self._lock:
+            status = self._status
+        msg = DiagnosticArray(status=[status_to_diagnostic(status)])
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        self._publisher.publish(msg)
