@@ -120,6 +120,14 @@ planner_node:
     robust_samples: 8
     # Fraction of the samples in which the last poke must land in the goal region.
     robust_fraction: 0.9
+    # ... and land this far (m) inside it, for what the samples leave out (tracker noise,
+    # the friction field, the estimate's own error). Without it, plans aim at the goal's
+    # edge: S1's last pokes landed 4.8 cm from the goal's centre (tolerance 5 cm), and in a
+    # disturbed stack run 6 of 40 robust S1/S2 goals ended 0.050-0.063 m from it, beyond
+    # the reach, where no poke can act. With 1 cm: 2.3 cm (S1), 2.8 cm (S2, S6), for 40-80 %
+    # more planning time in S1 and S2 (README, Benchmarks). A departure from the library
+    # default (0), like robust_samples.
+    robust_goal_margin: 0.01
     # A plan's last poke that comes after other pokes is checked under at most this relative
     # spread (5 %), not today's: the executor learns the object from the earlier pokes (its
     # friction estimate was within 1-3 % after two S1 pokes in 6 of 8 noisy trials). Under

@@ -351,9 +351,10 @@ def test_the_object_model_is_set_at_run_time_and_a_bad_value_refused(
                                                         object_mass=nominal.mass))
 
 
-NODE_DEPLOYMENT = {'rollout_workers': 2, 'robust_samples': 8}
+NODE_DEPLOYMENT = {'rollout_workers': 2, 'robust_samples': 8, 'robust_goal_margin': 0.01}
 """Where planner.yaml departs from the library's defaults on purpose: the node owns the
-machine's cores, a library caller (tests, the multi-process benchmark) may not."""
+machine's cores, a library caller (tests, the multi-process benchmark) may not; and the node
+faces a real object (robust_samples, robust_goal_margin), the benchmark's replay a nominal one."""
 
 
 def test_planner_yaml_sets_every_parameter_to_its_default() -> None:

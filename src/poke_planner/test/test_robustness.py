@@ -82,6 +82,21 @@ def test_a_landing_at_the_edge_of_the_goal_region_is_not_robust_one_in_its_middl
     assert math.isnan(edge.success(start, action, first=False)) and edge.checked_pokes == 1
 
 
+def test_the_goal_margin_wants_the_samples_that_far_inside_the_region(rollouts, poke):
+    start, action, landing, samples, base = poke
+    # Every sample lands within the region (the check without margin passes), but not all
+    # of them 2 cm inside it.
+    goal = GoalRegion((landing.x - 0.02, landing.y), 0.05)
+
+    def reaches(margin: float) -> bool:
+        check = OutcomeCheck(rollouts, goal, samples, [], 0.9, base, 0.9, goal_margin=margin)
+        return check.reaches_goal(start, action, landing, first=True)
+    assert reaches(0.0)
+    assert not reaches(0.025)
+    check = OutcomeCheck(rollouts, goal, samples, [], 0.9, base, 0.9, goal_margin=0.025)
+    assert check.success(start, action, first=True) >= 0.9  # reported against the region
+
+
 def test_a_poke_that_may_leave_the_object_beyond_reach_is_a_dead_end(rollouts, poke):
     start, action, landing, samples, base = poke
     landed = math.hypot(landing.x - base[0], landing.y - base[1])
