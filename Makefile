@@ -15,7 +15,8 @@ SCENARIOS ?= s1,s2,s3,s4,s5,s6
 PLANNERS ?= pokerrt,pokerrt_star
 SCENARIO ?= s3
 
-.PHONY: venv build test scenes random-scenes clean bench-sim bench-planner bench-rollouts demo bench-stack
+.PHONY: venv build test scenes random-scenes clean bench-sim bench-planner bench-rollouts demo bench-stack \
+	soak
 
 venv: $(DEPS_STAMP)
 
@@ -72,3 +73,9 @@ bench-stack: TRIALS := $(if $(filter file,$(origin TRIALS)),5,$(TRIALS))
 bench-stack: build
 	$(RUN) python -m poke_planner.tools.stack_benchmark --trials $(TRIALS) --scenarios $(SCENARIOS) \
 		--configurations $(CONFIGURATIONS) --disturbance $(DISTURBANCE)
+
+# REQUESTS plan requests (1,000 unless given) to a planner_node of its own, valid and
+# malformed mixed: resident memory, latency percentiles and answers over time.
+REQUESTS ?= 1000
+soak: build
+	$(RUN) python -m poke_planner.tools.soak --requests $(REQUESTS)
