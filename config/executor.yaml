@@ -12,6 +12,13 @@ executor_node:
     # replanning from the observed pose. 5 cm and 10° are the journal's thresholds.
     replan_position_m: 0.05
     replan_yaw_deg: 10.0
+    # The last poke of a plan decides the goal: before it, the object's offset from the plan
+    # (within the limits above) is carried over to where that poke lands, and if the landing
+    # would be less than this far (m) inside the goal region, the executor replans from here
+    # instead. 1 cm, the planner's robust_goal_margin: in a disturbed stack run, last pokes
+    # sent from 2-3 cm off the plan left the box 0.050-0.053 m from S1's goal, beyond the
+    # reach. 0 sends the last poke like any other (the nominal loop of the stack benchmark).
+    last_poke_margin_m: 0.01
     # Replans allowed per goal; needing one more ends the goal FAILED. 10: a run that is
     # still off its plan after ten fresh plans is not converging.
     max_replans: 10

@@ -96,6 +96,22 @@ def test_errors_within_the_limits_keep_executing():
         ExecutorState.EXECUTING
 
 
+def test_a_last_poke_predicted_to_land_near_the_goals_edge_is_replanned_first():
+    """END lies 1.4 cm from the goal's centre; the object's offset after poke 1 moves where
+    the last poke lands."""
+    margin = ExecutionPolicy(last_poke_margin_m=0.01)
+    run = executing(margin)
+    # 4.5 cm short of MIDDLE (within the replan limits): the landing moves 4.5 cm too, to
+    # 5.6 cm from the goal's centre.
+    assert run.poke_done(near(MIDDLE, dx=-0.045), now=3.0) is ExecutorState.REPLANNING
+    assert 'the last poke would land less than 0.010 m inside the goal region' in run.reason
+    # 4 cm beyond it: the landing, 3.2 cm from the centre, is 1.8 cm inside the region.
+    assert executing(margin).poke_done(near(MIDDLE, dx=0.04), now=3.0) is \
+        ExecutorState.EXECUTING
+    # Without a margin the last poke goes out whatever the offset.
+    assert executing().poke_done(near(MIDDLE, dx=-0.045), now=3.0) is ExecutorState.EXECUTING
+
+
 def test_a_plan_used_up_outside_the_goal_replans():
     run = executing()
     run.poke_done(MIDDLE, now=3.0)
@@ -137,7 +153,7 @@ def test_misuse_is_refused():
 
 
 @pytest.mark.parametrize('kwargs', [{'replan_position_m': 0.0}, {'replan_yaw_rad': math.nan},
-                                    {'max_replans': -1}])
+                                    {'max_replans': -1}, {'last_poke_margin_m': -0.01}])
 def test_policy_rejects_unusable_limits(kwargs):
     with pytest.raises(ValueError):
         ExecutionPolicy(**kwargs)

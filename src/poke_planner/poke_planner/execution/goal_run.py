@@ -101,6 +101,11 @@ class GoalRun:
         elif self._next_poke == self.plan.num_pokes:
             why = (f'the plan ended {self.goal_distance_m:.3f} m from the goal, outside its '
                    f'{self.goal.tolerance:.3f} m tolerance')
+        elif self._next_poke == self.plan.num_pokes - 1 and self.policy.last_poke_misses(
+                self.plan.poses[-2], self.plan.poses[-1], observed, self.goal):
+            why = (f'{label} left the object {_error_text(self.error)} from the planned pose: '
+                   f'from there the last poke would land less than '
+                   f'{self.policy.last_poke_margin_m:.3f} m inside the goal region')
         else:
             return self._enter(ExecutorState.EXECUTING, now,
                                f'{label} done, {_error_text(self.error)} from the plan')

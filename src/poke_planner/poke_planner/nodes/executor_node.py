@@ -29,7 +29,9 @@ and `DriverClient` (the arm driver). For every goal:
    reason, as does a BUSY refusal. After
    DONE the observed pose is the resting pose the status reports, else the first object pose
    `rest_wait_s` after DONE; `GoalRun.poke_done` decides between the next poke, REPLANNING
-   (from the observed pose), SUCCEEDED and FAILED.
+   (from the observed pose), SUCCEEDED and FAILED. Before a plan's last poke it also
+   replans when the object's offset from the plan, carried over to that poke's landing,
+   leaves the landing less than `last_poke_margin_m` inside the goal region.
 5. The arm driver (sim bridge) silent — no object pose and no strike status — for
    `driver_timeout_s` ends the goal FAILED, as does a strike not answered within
    `driver_timeout_s`, not finished within `strike_timeout_s`, and a goal not reached within
@@ -119,6 +121,10 @@ class ExecutorParameters:
     replan_yaw_deg: float = setting(
         10.0, 'replan when the object ends a poke turned more than this (degrees) from the '
         'planned pose', 0.1, 180.0)
+    last_poke_margin_m: float = setting(
+        0.01, "before a plan's last poke: if the object's offset from the plan, carried over "
+        'to where that poke lands, leaves the landing less than this far (m) inside the goal '
+        'region, replan first (0: send it anyway)', 0.0, 1.0)
     max_replans: int = setting(
         10, 'replans allowed per goal; one more needed ends the goal FAILED', 0, 1000)
     goal_tolerance: float = setting(
@@ -156,7 +162,7 @@ class ExecutorParameters:
     @property
     def policy(self) -> ExecutionPolicy:
         return ExecutionPolicy(self.replan_position_m, math.radians(self.replan_yaw_deg),
-                               self.max_replans)
+                               self.max_replans, self.last_poke_margin_m)
 
     @property
     def driver_timeouts(self) -> DriverTimeouts:

@@ -15,9 +15,10 @@ for the executor's terminal state.
 Disturbance `full` (the default): per-run friction and mass (+-15 %), tracker noise, a
 friction field over the table (+-10 % over 20 cm) and 50 ms of tracker latency; `basic`:
 the per-run draws and the noise only. Configurations: `robust`, the stack as configured
-(the executor estimates the object, the planner checks its decisive pokes under
-robust_samples object samples); `nominal`, the same stack planning for the nominal object
-(estimate_object false, robust_samples 0). `random:COUNT[:SEED]` stands for generated
+(the executor estimates the object and replans before a last poke predicted to land near
+the goal's edge, the planner checks its decisive pokes under robust_samples object
+samples); `nominal`, the same stack planning for the nominal object without those checks
+(estimate_object false, last_poke_margin_m 0, robust_samples 0). `random:COUNT[:SEED]` stands for generated
 scenarios (`tools.random_scenarios`), which get one trial each unless `--random-trials`.
 
 It prints progress, a Markdown table per configuration and scenario (success, task time,
@@ -62,7 +63,8 @@ DISTURBANCES = {
 
 CONFIGURATIONS: dict[str, Overrides] = {
     'robust': {},
-    'nominal': {EXECUTOR: {'estimate_object': False}, PLANNER: {'robust_samples': 0}},
+    'nominal': {EXECUTOR: {'estimate_object': False, 'last_poke_margin_m': 0.0},
+                PLANNER: {'robust_samples': 0}},
 }
 """Parameter overrides of each configuration on top of the config/ files."""
 
