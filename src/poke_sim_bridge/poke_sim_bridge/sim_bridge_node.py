@@ -67,6 +67,8 @@ JOINT_NAMES = tuple(f'panda_joint{joint + 1}' for joint in ARM_JOINTS)
 
 NODE_NAME = 'sim_bridge_node'
 RESET_TIMEOUT_S = 30.0
+SEEN_STRIKE_IDS = 10_000
+"""Strike ids remembered to refuse duplicates: far more than the strikes of any goal."""
 
 
 @dataclass(frozen=True)
@@ -139,7 +141,9 @@ class SimBridgeNode(Node):
 
         self._lock = threading.Lock()
         self._busy: str | None = None  # what the worker is doing: a strike or a reset
-        self._seen_ids: set[int] = set()
+        # The latest strike ids, to refuse a duplicate (a replayed command); bounded, so that
+        # a node that runs for weeks does not grow with every strike.
+        self._seen_ids: collections.OrderedDict[int, None] = collections.OrderedDict()
         self._stop = threading.Event()
         self._jobs: queue.Queue[Callable[[], None] | None] = queue.Queue()
 
@@ -181,7 +185,9 @@ class SimBridgeNode(Node):
             else:
                 refusal = None
                 self._busy = f'strike {strike_id}'
-                self._seen_ids.add(strike_id)
+                self._seen_ids[strike_id] = None
+                if len(self._seen_ids) > SEEN_STRIKE_IDS:
+                    self._seen_ids.popitem(last=False)
         if refusal is not None:
             self._refuse(strike_id, *refusal)
             return

@@ -6,7 +6,8 @@ robust closed loop and the nominal one on the same disturbances.
         [--seed 0] [--configurations robust,nominal] [--disturbance full]
 
 Per scenario and configuration it starts one stack (`stack_session.running_stack`, no
-recorder) whose sim bridge runs as fast as possible (real_time_factor 0) with its disturbance
+recorder) whose sim bridge runs as fast as possible (real_time_factor 0; `--real-time-factor
+1` paces strikes like a real arm, for task times a lab would see) with its disturbance
 seeded with `--seed`. Every trial resets the sim (/poke_sim/reset), which puts the object
 back at the start and draws the next friction and mass from the seeded stream, so trial k
 meets the same object in every configuration; then it sends the scenario's goal and waits
@@ -88,7 +89,8 @@ def disturbance_settings(name: str, seed: int) -> DisturbanceSettings:
 
 def run_scenario(scenario: Scenario, configuration: str, trials: int,
                  disturbance: DisturbanceSettings, timeout: float,
-                 log_dir: Path, record: Callable[[Trial], None]) -> list[Trial]:
+                 log_dir: Path, record: Callable[[Trial], None],
+                 real_time_factor: float = 0.0) -> list[Trial]:
     """All trials of one scenario and configuration on one stack, each passed to `record` as
     it ends; trials the stack could not run are ERROR."""
     # Run 1 is the sim bridge's start; trial k follows reset k + 1.
@@ -99,7 +101,7 @@ def run_scenario(scenario: Scenario, configuration: str, trials: int,
                  SIM_BRIDGE: sim}
     done: list[Trial] = []
     try:
-        with running_stack(scenario, log_dir, log, real_time_factor=0.0,
+        with running_stack(scenario, log_dir, log, real_time_factor=real_time_factor,
                            overrides=overrides) as client:
             for k in range(trials):
                 prefix = f'[{configuration} {scenario.name} trial {k + 1}/{trials}]'
@@ -225,6 +227,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--timeout', type=float, default=900.0,
                         help='seconds per goal before it is cancelled; a backstop behind the '
                              "executor's own goal_timeout_s (default: 900)")
+    parser.add_argument('--real-time-factor', type=float, default=0.0,
+                        help='sim seconds per wall-clock second during strikes (default 0: as '
+                             'fast as possible; 1: paced like the real arm)')
     parser.add_argument('--csv', type=Path, default=Path('bench_results/stack.csv'))
     parser.add_argument('--logs', type=Path, default=Path('bench_results/stack_logs'),
                         help='node logs, one directory per configuration and scenario')
@@ -255,7 +260,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             count = args.random_trials if scenario.name in generated else args.trials
             for configuration in configurations:
                 run_scenario(scenario, configuration, count, disturbance, args.timeout,
-                             args.logs / configuration / scenario.name, record)
+                             args.logs / configuration / scenario.name, record,
+                             args.real_time_factor)
     except KeyboardInterrupt:
         interrupted = True
         log('interrupted: reporting the trials done so far')
@@ -265,7 +271,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f'\n## Stack benchmark: {args.trials} trials per scenario, disturbance '
           f'{args.disturbance} (friction and mass +-{disturbance.friction_sigma:.0%} per run, '
           f'tracker noise {disturbance.pose_noise_m * 1000:g} mm'
-          + (f', {extras}' if extras else '') + f'), seed {args.seed}, sim real_time_factor 0\n')
+          + (f', {extras}' if extras else '') + f'), seed {args.seed}, sim real_time_factor '
+          f'{args.real_time_factor:g}\n')
     print(summary_table(trials, configurations, [s.name for s in scenarios], generated))
     estimating = [t for t in trials if t.configuration == 'robust']
     if estimating:
