@@ -41,6 +41,9 @@ class HealthPublisher:
             self.publish()
 
     def publish(self) -> None:
+        """Publish the current health (nothing once the node's context has shut down)."""
+        if not self._node.context.ok():
+            return
         with self._lock:
             status = self._status
         msg = DiagnosticArray(status=[status_to_diagnostic(status)])

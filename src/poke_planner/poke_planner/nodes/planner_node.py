@@ -326,8 +326,8 @@ class PlannerNode(Node):
                                 None, GetPlan.Response(), request_id, internal_error=True)
         finally:
             self._cancel.clear()  # a cancel is for the request it arrived during
-            self._health.update(Level.OK, PLANNER_IDLE, planner=self.planner.name)
             self._busy.release()
+            self._health.update(Level.OK, PLANNER_IDLE, planner=self.planner.name)
 
     # --- request and answer ---------------------------------------------------------------
 

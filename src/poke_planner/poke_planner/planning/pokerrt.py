@@ -39,8 +39,7 @@ class PokeRRT(Planner):
                  settings: PlannerSettings = PlannerSettings()) -> None:
         super().__init__(scenario, propagators, settings)
         # Candidates whose hand would hit an obstacle are dropped before IK is paid for.
-        self.hand_clearance = HandClearance(scenario.static_boxes(), settings.d_extend,
-                                            shrink=-settings.hand_clearance_margin)
+        self.hand_clearance = HandClearance(scenario.static_boxes(), settings.d_extend)
 
     def _solve(self, problem: PlanningProblem, termination: Termination,
                rng: np.random.Generator) -> PlanningResult:

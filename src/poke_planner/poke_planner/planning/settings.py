@@ -78,12 +78,6 @@ class PlannerSettings:
         0.005,
         'the object footprint is grown by this much when tested against obstacles (m)',
         0.0, 0.1)
-    hand_clearance_margin: float = setting(
-        0.0,
-        'planned strikes keep the hand this much farther from obstacles than it must be, so a '
-        'poke the executor re-anchors to a resting pose a little off the plan does not sweep '
-        'the arm into one (m)',
-        0.0, 0.1)
     arm_reach: float = setting(
         0.85,
         'reach of robot 1 from its base: starts whose nearest contour point is farther are '
