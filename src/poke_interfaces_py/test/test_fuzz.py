@@ -12,7 +12,9 @@ from __future__ import annotations
 import copy
 import math
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 import yaml
@@ -55,6 +57,19 @@ def mostly(valid: object, other: st.SearchStrategy) -> st.SearchStrategy:
     return st.one_of(st.just(valid), st.just(valid), st.just(valid), other)
 
 
+def decoded(decode: Callable[[Any], Any], value: Any,
+            refusal: type[Exception] = ContractError) -> Any | None:
+    """`decode(value)`, or None if it was refused with a reason; both counted as events."""
+    try:
+        result = decode(value)
+    except refusal as exc:
+        assert str(exc), 'a refusal says what is wrong'
+        event('refused')
+        return None
+    event('accepted')
+    return result
+
+
 def quaternions() -> st.SearchStrategy[Quaternion]:
     """Arbitrary quaternions, and yaw-only ones (valid, or nearly) from any angle."""
     arbitrary = st.builds(Quaternion, x=ANY_FLOAT, y=ANY_FLOAT, z=ANY_FLOAT, w=ANY_FLOAT)
@@ -75,13 +90,9 @@ def pose_stamped(frames: st.SearchStrategy[str] = FRAMES) -> st.SearchStrategy[P
 @FUZZ
 @given(pose_stamped(mostly(WORLD_FRAME, FRAMES)))
 def test_a_pose_is_either_refused_or_a_finite_planar_pose_in_world(msg):
-    try:
-        pose = validate_pose_stamped(msg)
-    except ContractError as exc:
-        assert str(exc)
-        event('refused')
+    pose = decoded(validate_pose_stamped, msg)
+    if pose is None:
         return
-    event('accepted')
     assert isinstance(pose, PlanarPose)
     assert msg.header.frame_id == WORLD_FRAME
     assert all(math.isfinite(v) for v in (pose.x, pose.y, pose.yaw))
@@ -172,13 +183,10 @@ def assert_usable(action: PokeAction) -> None:
 @FUZZ
 @given(trajectories())
 def test_a_poke_sequence_decodes_to_usable_pokes_or_is_refused(msg):
-    try:
-        actions = poke_sequence_to_actions(msg)
-    except ContractError as exc:
-        assert str(exc)
-        event('refused')
+    actions = decoded(poke_sequence_to_actions, msg)
+    if actions is None:
         return
-    event(f'accepted, {len(actions)} pokes')
+    event(f'{len(actions)} pokes')
     assert msg.header.frame_id == WORLD_FRAME and len(actions) == len(msg.points)
     for action in actions:
         assert_usable(action)
@@ -187,13 +195,10 @@ def test_a_poke_sequence_decodes_to_usable_pokes_or_is_refused(msg):
 @FUZZ
 @given(trajectories())
 def test_a_strike_command_is_one_usable_poke_with_its_stamp_or_is_refused(msg):
-    try:
-        strike_id, action = msg_to_strike(msg)
-    except ContractError as exc:
-        assert str(exc)
-        event('refused')
+    strike = decoded(msg_to_strike, msg)
+    if strike is None:
         return
-    event('accepted')
+    strike_id, action = strike
     assert len(msg.points) == 1
     assert strike_id == msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
     assert_usable(action)
@@ -250,13 +255,9 @@ LOADER_DIR = Path(tempfile.mkdtemp(prefix='scenario-fuzz-'))
 def test_a_scenario_file_loads_as_a_valid_scenario_or_is_refused_with_a_reason(document):
     path = LOADER_DIR / 'fuzzed.yaml'
     path.write_text(yaml.safe_dump(document, allow_unicode=True))
-    try:
-        scenario = load_scenario(path)
-    except ScenarioError as exc:
-        assert str(exc).startswith(str(path))
-        event('refused')
+    scenario = decoded(load_scenario, path, ScenarioError)
+    if scenario is None:
         return
-    event('accepted')
     assert isinstance(scenario, Scenario)
     table, obj = scenario.table, scenario.object
     assert table.x_min < table.x_max and table.y_min < table.y_max

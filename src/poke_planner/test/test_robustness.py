@@ -9,7 +9,7 @@ from poke_interfaces_py.geometry import face_poke
 from poke_interfaces_py.outcome import Infeasibility
 from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.scenario_loader import load_scenario
-from poke_planner.planning import make_planner
+from poke_planner.planning import Planner, make_planner
 from poke_planner.planning.pokerrt import PokeRRT
 from poke_planner.planning.problem import PlanningProblem, PlanningResult
 from poke_planner.planning.robustness import (
@@ -111,15 +111,19 @@ def test_a_poke_that_may_leave_the_object_beyond_reach_is_a_dead_end(rollouts, p
     assert keeps(landed + 0.01, first=False)  # a later poke: no samples of the learnt spread
 
 
+def solved_under_spread(planner: Planner) -> PlanningResult:
+    """S1's problem, planned for the nominal object under SPREAD (seed 0); closes `planner`."""
+    try:
+        planner.set_object_dynamics(NOMINAL.friction, NOMINAL.mass, SPREAD)
+        return planner.solve(PlanningProblem.from_scenario(S1), seed=0)
+    finally:
+        planner.close()
+
+
 @pytest.mark.parametrize('name', ['pokerrt', 'pokerrt_star'])
 def test_a_robust_plan_lands_in_the_goal_under_most_samples(name):
     settings = PlannerSettings(time_budget_s=60.0, robust_samples=8)
-    planner = make_planner(name, S1, SimPropagator, settings)
-    try:
-        planner.set_object_dynamics(NOMINAL.friction, NOMINAL.mass, SPREAD)
-        result = planner.solve(PlanningProblem.from_scenario(S1), seed=0)
-    finally:
-        planner.close()
+    result = solved_under_spread(make_planner(name, S1, SimPropagator, settings))
     assert result.succeeded, result.reason
     assert result.stats.predicted_success >= 0.9
     assert result.stats.robustness_pokes >= 1
@@ -170,13 +174,8 @@ class _NothingHoldsUnderSamples(PokeRRT):
 
 
 def test_when_no_plan_holds_under_the_samples_the_nominal_plan_is_returned_and_marked():
-    planner = _NothingHoldsUnderSamples(S1, SimPropagator,
-                                        PlannerSettings(time_budget_s=60.0, robust_samples=8))
-    try:
-        planner.set_object_dynamics(NOMINAL.friction, NOMINAL.mass, SPREAD)
-        result = planner.solve(PlanningProblem.from_scenario(S1), seed=0)
-    finally:
-        planner.close()
+    result = solved_under_spread(_NothingHoldsUnderSamples(
+        S1, SimPropagator, PlannerSettings(time_budget_s=60.0, robust_samples=8)))
     assert result.succeeded, result.reason
     assert result.stats.nominal_fallback
     assert 0.0 <= result.stats.predicted_success <= 1.0  # still judged under the samples

@@ -124,6 +124,14 @@ def resident_mb(pid: int) -> float:
     return total / 1024.0
 
 
+def _scenario(name: str) -> Scenario:
+    """The scenario of the --scenario argument; argparse reports a bad one."""
+    try:
+        return load_scenario(name)
+    except ScenarioError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def _percentile(values: Sequence[float], q: float) -> str:
     return f'{np.percentile(values, q) * 1000:.0f}' if values else '-'
 
@@ -131,7 +139,8 @@ def _percentile(values: Sequence[float], q: float) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='soak', description=__doc__.split('\n\n')[0])
     parser.add_argument('--requests', type=int, default=1000)
-    parser.add_argument('--scenario', default='s1')
+    parser.add_argument('--scenario', type=_scenario, default='s1',
+                        help='scenario name (s1..s6) or file (default: s1)')
     parser.add_argument('--seed', type=int, default=0, help='seed of the random goals')
     parser.add_argument('--time-budget', type=float, default=10.0,
                         help="the planner's time_budget_s (default: 10)")
@@ -140,10 +149,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--report-every', type=int, default=100)
     parser.add_argument('--logs', type=Path, default=Path('bench_results/soak_logs'))
     args = parser.parse_args(argv)
-    try:
-        scenario = load_scenario(args.scenario)
-    except ScenarioError as exc:
-        parser.error(str(exc))
+    scenario = args.scenario
     interrupt_on_sigterm()
     stack = Stack(args.logs)
     client = None
