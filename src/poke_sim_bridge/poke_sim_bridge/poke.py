@@ -51,11 +51,6 @@ class PokeSettings:
     approach_speed_fraction: float = 0.5
     transfer_speed_fraction: float = 1.0
     settle_time: float = 0.1
-    # Execution only: before it moves, the driver checks the arm along the whole strike, at
-    # this spacing from the striking point to the end of the follow-through, not only at its
-    # two ends. A poke re-anchored 1-3 cm off its plan near an obstacle passed the two-point
-    # check and then swept the arm into it (S3, S5); refused instead, it gets replanned.
-    path_check_step: float = 0.005
 
 
 @dataclass(frozen=True)
@@ -278,7 +273,8 @@ class PokeSimulator:
     def _execution_configurations(
             self, action: PokeAction
     ) -> tuple[StrikeConfigurations, np.ndarray, np.ndarray] | Infeasibility:
-        """Strike configurations plus the ones above the striking point and after the lift."""
+        """Strike configurations plus the ones above the striking point and after the lift,
+        for a strike whose replay does not touch an obstacle (`_strike_touches`)."""
         configs = self.strike_configurations(action)
         if isinstance(configs, Infeasibility):
             return configs
@@ -291,27 +287,31 @@ class PokeSimulator:
         if q_above is None or q_lift is None:
             return Infeasibility(InfeasibleKind.NO_APPROACH,
                                  'no collision-free approach from above the striking point')
-        if self._strike_path_collides(action, configs.strike, end):
+        if self._strike_touches(action, configs.strike):
             return Infeasibility(InfeasibleKind.STRIKE_PATH_COLLISION,
                                  'the arm would touch an obstacle or the table on the way '
                                  'through the strike')
         return configs, q_above, q_lift
 
-    def _strike_path_collides(self, action: PokeAction, q_strike: np.ndarray,
-                              end: np.ndarray) -> bool:
-        """Whether the arm, placed by IK at points `path_check_step` apart on the straight
-        strike from the striking point to `end`, touches the table or an obstacle at any
-        (the object is ignored: the strike is meant to touch it)."""
-        start = np.array([*action.striking_point, action.height])
-        steps = max(1, math.ceil(float(np.linalg.norm(end - start))
-                                 / self.settings.path_check_step))
-        q = q_strike
-        for fraction in np.linspace(0.0, 1.0, steps + 1)[1:]:
-            q = self.world.arm.solve_ik(start + fraction * (end - start), action.direction_yaw,
-                                        seed=q)
-            if q is None or self._arm_in_collision(q, ignore_object=True):
-                return True
-        return False
+    def _strike_touches(self, action: PokeAction, q_strike: np.ndarray) -> bool:
+        """Whether the strike, replayed in this world as a rollout makes it (from the striking
+        configuration, under joint-velocity control, the object where it rests), makes the arm
+        touch the table or an obstacle. The world's state is restored afterwards.
+
+        The two-point check (striking and contact configurations) is not enough for a poke
+        the executor re-anchored 1-3 cm off its plan near an obstacle: such pokes swept the arm
+        into S3's and S5's obstacles. Refused instead, they are replanned, and the planner's
+        rollout from the new pose makes the very same check, so the two always agree."""
+        world = self.world
+        state = pb.saveState(physicsClientId=world.client)
+        try:
+            world.arm.set_configuration(q_strike)
+            flags = {'arm_collision': False, 'object_collision': False}
+            self._strike(action, flags, None, stop_at_object_contact=False)
+            return flags['arm_collision']
+        finally:
+            pb.restoreState(stateId=state, physicsClientId=world.client)
+            pb.removeState(state, physicsClientId=world.client)
 
     def _move_joints(self, target: np.ndarray, speed_fraction: float, sim_time: float,
                      on_step: StepHook | None) -> float:
