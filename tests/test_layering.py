@@ -24,7 +24,8 @@ import poke_planner.planning
 
 pytestmark = pytest.mark.unit
 
-ROS_SIDE = {'conversions', 'parameters', 'qos', 'spinning', 'strike_interface', 'validation'}
+ROS_SIDE = {'conversions', 'health', 'parameters', 'qos', 'spinning', 'strike_interface',
+            'validation'}
 """poke_interfaces_py's modules that speak ROS: message conversions and rclpy helpers."""
 
 _PROBE = '''
