@@ -308,9 +308,9 @@ class PlannerNode(Node):
         if not self._busy.acquire(blocking=False):
             return self._answer(PlanningResult(PlanResult.INVALID_REQUEST, PLANNER_BUSY), None,
                                 response, request_id, busy=True)
-        self._health.update(Level.OK, PLANNER_PLANNING, planner=self.planner.name,
-                            request_id=request_id)
         try:
+            self._health.update(Level.OK, PLANNER_PLANNING, planner=self.planner.name,
+                                request_id=request_id)
             result, problem = self._plan(request)
             if self._stop.is_set() or not self.context.ok():
                 return response  # shutting down: the search was cut short, nobody to tell
