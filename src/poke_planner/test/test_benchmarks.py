@@ -148,8 +148,8 @@ def test_sigint_interrupts_a_tool_started_with_sigint_ignored():
     program = ('import sys, time\n'
                'from poke_planner.tools.stack_session import interrupt_on_sigterm\n'
                'interrupt_on_sigterm()\n'
-               'print("ready", flush=True)\n'
                'try:\n'
+               '    print("ready", flush=True)\n'
                '    time.sleep(60)\n'
                'except KeyboardInterrupt:\n'
                '    print("interrupted", flush=True)\n')

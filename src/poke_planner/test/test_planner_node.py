@@ -289,7 +289,9 @@ def test_timeout_reports_its_graph_and_shutdown_stops_a_search(tmp_path: Path) -
         assert_result(status, PlanResult.TIMEOUT)
         assert harness.spin_until(lambda: bool(harness.graphs), TOPIC_TIMEOUT_S)
         namespaces = {m.ns for m in harness.graphs[-1].markers[1:]}
-        assert namespaces == {'edges', 'nodes', 'goal'}, 'no path marker without a plan'
+        # Edges too, unless a loaded machine let the search add nothing in its 3 s.
+        assert {'nodes', 'goal'} <= namespaces <= {'edges', 'nodes', 'goal'}, \
+            'no path marker without a plan'
 
         harness.client.call_async(far)
         assert harness.spin_until(lambda: harness.log().count('planning from') == 2,
