@@ -63,7 +63,6 @@ for the time budget.
 from __future__ import annotations
 
 import dataclasses
-import os
 import threading
 import time
 import traceback
@@ -415,16 +414,8 @@ class PlannerNode(Node):
         return response
 
 
-MALLOC_ARENA_MAX = '2'
-"""glibc malloc arenas of the planner's rollout workers, which inherit the environment. With
-glibc's default (8 per core) `make soak` saw the workers grow by about 6 MB per 100 requests
-each while the planning process stayed flat; with 2, the whole planner stayed flat over 100
-to 200 requests (690.0, then 686.8 MB)."""
-
-
 def main(args: list[str] | None = None) -> int:
     """Run planner_node until Ctrl-C or SIGTERM; exit code 1 if it cannot start with its
     parameters."""
-    os.environ.setdefault('MALLOC_ARENA_MAX', MALLOC_ARENA_MAX)  # before workers are spawned
     return run_node(PlannerNode, NODE_NAME, args,
                     lambda: MultiThreadedExecutor(num_threads=NUM_THREADS))
