@@ -166,8 +166,7 @@ class SimBridgeNode(Node):
             f"scenario '{self._scenario.name}', real_time_factor {self._real_time_factor}, "
             f'poses at {self._pose_rate_hz} Hz, disturbance '
             f"{'on' if self._disturbance.enabled else 'off'}")
-        self._health.update(Level.OK, 'ready', run=self._runs,
-                            disturbance=self._disturbance.enabled)
+        self._report_health()
 
     # --- ROS callbacks (executor threads) --------------------------------------------------
     def _on_strike(self, msg: MultiDOFJointTrajectory) -> None:
@@ -261,8 +260,7 @@ class SimBridgeNode(Node):
             self._world.close()
             self._start_run()
             done.set_result(f'run {self._runs} started at the scenario start')
-            self._health.update(Level.OK, 'ready', run=self._runs,
-                                disturbance=self._disturbance.enabled)
+            self._report_health()
         except Exception as exc:  # reported to the caller by _on_reset
             done.set_exception(exc)
         finally:
@@ -340,6 +338,10 @@ class SimBridgeNode(Node):
     def _refuse(self, strike_id: int, refusal: StrikeRefusal, reason: str) -> None:
         self.get_logger().warn(f'strike {strike_id} refused: {reason}')
         self._status_pub.publish(status_to_diagnostic(refused_status(strike_id, refusal, reason)))
+
+    def _report_health(self) -> None:
+        self._health.update(Level.OK, 'ready', run=self._runs,
+                            disturbance=self._disturbance.enabled)
 
     def _report(self, strike_id: int, state: StrikeState, reason: str,
                 final_pose: PlanarPose | None = None, **extra: object) -> None:

@@ -187,7 +187,7 @@ class PokeRRTStar(PokeRRT):
             pokes_to_go = PokesToGoMap(self.scenario.table, goal, field_, self.dataset,
                                        self.strike_grid, self.scenario.poking_robot.base,
                                        self.settings.d_extend, self.settings.speed_margin,
-                                       stop or (lambda: False))
+                                       stop)
             self._goal_maps = (goal, field_, pokes_to_go)
         return self._goal_maps[1], self._goal_maps[2]
 

@@ -8,10 +8,11 @@ numbers, so two pokes are compared under the same objects):
   `goal_margin` inside it in at least `robust_fraction` of the samples (the plan's
   `predicted_success` is the fraction that lands in the region itself, for its last poke):
   what the samples leave out (tracker noise, friction that varies over the table, the
-  estimate's own error) then still leaves the object in the region. A last poke that comes after others is checked under the spread the executor
-  will have left by then, at most `learnt_spread` of the estimate (it learns the object from
-  every poke: within about 5 % after two), not under today's: planned under a prior of
-  +-30 %, no last poke into S6's goal beyond the reach would ever pass;
+  estimate's own error) then still leaves the object in the region. A last poke that
+  comes after others is checked under the spread the executor will have left by then, at
+  most `learnt_spread` of the estimate (it learns the object from every poke: within about
+  5 % after two), not under today's: planned under a prior of +-30 %, no last poke into
+  S6's goal beyond the reach would ever pass;
 - a poke that leaves the object near or beyond robot 1's poking reach is kept only if, in
   at least that fraction of the samples (of the learnt spread, for a poke after others),
   the object stays where a poke can still move it or lands in the goal region: otherwise a

@@ -37,17 +37,13 @@ class MapStopped(Exception):
     """Building a map was stopped (the request it was for was cancelled or ran out of time)."""
 
 
-def _never() -> bool:
-    return False
-
-
 class PokesToGoMap:
     """Fewest predicted pokes from each pose to the goal region (inf: none found)."""
 
     def __init__(self, table: Table, goal: GoalRegion, field: GoalDistanceField,
                  dataset: PokeDataset, strikes: StrikeGrid, base: tuple[float, float, float],
                  d_extend: float, speed_margin: float,
-                 stop: Callable[[], bool] = _never) -> None:
+                 stop: Callable[[], bool] | None = None) -> None:
         """Builds the map (1-2 s for S1): MapStopped as soon as `stop()` says so (it is asked
         every yaw bin and every sweep, a tenth of a second apart)."""
         self._table = table
@@ -96,7 +92,7 @@ class PokesToGoMap:
         self._iterate(landings)
 
     def _check_stop(self) -> None:
-        if self._stop():
+        if self._stop is not None and self._stop():
             raise MapStopped
 
     @staticmethod
