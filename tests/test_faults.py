@@ -82,11 +82,12 @@ def test_a_preempting_goals_planning_starts_within_a_second(stack):
                    for s in stack.health_of(PLANNER, preempted))
     assert stack.spin_until(planning_the_new_goal, PLANNING_TIMEOUT_S), stack.logs()
     assert time.monotonic() - preempted < 1.0, stack.logs()
-    abandoned = stack.wait_for_terminal_status(PLANNING_TIMEOUT_S, goal=FAR_GOAL)
-    assert abandoned.message == ExecutorState.CANCELED.value
-    # The planner answered the abandoned request at once, saying why.
-    assert any(s.values['reason'] == PLANNING_CANCELED and bool_value(s, 'canceled')
-               for s in stack.planner_statuses)
+    # The planner answered the abandoned request, saying why. (The executor's CANCELED of
+    # the first goal is on a latched depth-1 topic, 10 ms before the next goal's PLANNING: a
+    # loaded client may never see it, so the planner's status stream is the witness.)
+    assert stack.spin_until(lambda: any(
+        s.values['reason'] == PLANNING_CANCELED and bool_value(s, 'canceled')
+        for s in stack.planner_statuses), PLANNING_TIMEOUT_S)
     assert_succeeded(stack, stack.wait_for_terminal_status(RUN_TIMEOUT_S),
                      stack.scenario.goal.tolerance)
 
