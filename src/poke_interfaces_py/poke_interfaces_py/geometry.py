@@ -6,7 +6,8 @@
   [0, perimeter), starting at the corner (+x, -y) of the object frame and running
   counter-clockwise (the +x face first): contact points, outward normals, and the poke at a
   contour point, which strikes along the inward normal from the striking point d_extend
-  outside (`make_poke`); `reanchor` moves a poke rigidly with the object.
+  outside (`make_poke`); `reanchor` moves a poke, and `carry_pose` a pose, rigidly with the
+  object.
 - The configuration space C = (x, y, yaw): the weighted SE(2) `distance`.
 
 Pure Python and numpy: the planners, the execution logic and the simulator share it.
@@ -99,16 +100,25 @@ def _to_world(pose: PlanarPose, local: Vec2) -> Vec2:
     return (pose.x + dx, pose.y + dy)
 
 
+def carry_point(point: Vec2, planned: PlanarPose, observed: PlanarPose) -> Vec2:
+    """`point`, given relative to an object planned to rest at `planned`, moved rigidly with
+    the object to `observed`."""
+    local = _rotate((point[0] - planned.x, point[1] - planned.y), -planned.yaw)
+    return _to_world(observed, local)
+
+
+def carry_pose(pose: PlanarPose, planned: PlanarPose, observed: PlanarPose) -> PlanarPose:
+    """`pose`, given relative to `planned`, moved rigidly with the object to `observed`."""
+    x, y = carry_point((pose.x, pose.y), planned, observed)
+    return PlanarPose(x, y, pose.yaw + observed.yaw - planned.yaw)
+
+
 def reanchor(action: PokeAction, planned: PlanarPose, observed: PlanarPose) -> PokeAction:
     """The same poke, relative to the object, when the object rests at `observed` instead of
     `planned`: contact point, normal and striking point move rigidly with the object."""
-    def carry(point: Vec2) -> Vec2:
-        local = _rotate((point[0] - planned.x, point[1] - planned.y), -planned.yaw)
-        return _to_world(observed, local)
-
-    return PokeAction(contact_point=carry(action.contact_point),
+    return PokeAction(contact_point=carry_point(action.contact_point, planned, observed),
                       normal=_rotate(action.normal, observed.yaw - planned.yaw),
-                      striking_point=carry(action.striking_point),
+                      striking_point=carry_point(action.striking_point, planned, observed),
                       speed=action.speed, height=action.height)
 
 

@@ -172,3 +172,16 @@ def test_reanchored_poke_moves_rigidly_with_the_object():
                       (moved.striking_point, expected.striking_point)):
         assert got == pytest.approx(want, abs=1e-12)
     assert moved.speed == 0.5
+
+
+def test_a_carried_pose_keeps_its_place_and_turn_relative_to_the_object():
+    import pytest
+    from poke_interfaces_py.geometry import carry_pose
+    planned, observed = PlanarPose(0.5, 0.0, 0.0), PlanarPose(0.52, 0.01, math.pi / 2)
+    landing = PlanarPose(0.6, 0.0, 0.3)  # 0.1 m ahead of the object, turned by 0.3 rad
+    carried = carry_pose(landing, planned, observed)
+    assert (carried.x, carried.y, carried.yaw) == pytest.approx((0.52, 0.11, math.pi / 2 + 0.3),
+                                                                abs=1e-12)
+    itself = carry_pose(planned, planned, observed)
+    assert (itself.x, itself.y, itself.yaw) == pytest.approx((observed.x, observed.y, observed.yaw),
+                                                             abs=1e-12)

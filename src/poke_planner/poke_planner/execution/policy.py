@@ -5,6 +5,7 @@ import math
 from dataclasses import dataclass
 
 from poke_interfaces_py.domain import PlanarPose
+from poke_interfaces_py.geometry import carry_pose
 from poke_interfaces_py.scenario import GoalRegion
 
 
@@ -44,14 +45,6 @@ class ExecutionPolicy:
         predicted = carry_pose(landing, planned, observed)
         return not goal.contains(predicted, goal.tolerance - min(self.last_poke_margin_m,
                                                                   goal.tolerance / 2.0))
-
-
-def carry_pose(pose: PlanarPose, planned: PlanarPose, observed: PlanarPose) -> PlanarPose:
-    """`pose`, given relative to `planned`, moved rigidly with the object to `observed`."""
-    dx, dy, turn = pose.x - planned.x, pose.y - planned.y, observed.yaw - planned.yaw
-    c, s = math.cos(turn), math.sin(turn)
-    return PlanarPose(observed.x + c * dx - s * dy, observed.y + s * dx + c * dy,
-                      pose.yaw + turn)
 
 
 @dataclass(frozen=True)
