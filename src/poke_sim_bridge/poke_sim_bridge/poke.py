@@ -21,10 +21,13 @@ import pybullet as pb
 from poke_interfaces_py.domain import PlanarPose, PokeAction
 from poke_interfaces_py.outcome import InfeasibleKind, Infeasibility, PokeOutcome
 from poke_sim_bridge.panda import ARM_JOINTS, STOW_CONFIGURATION
-from poke_sim_bridge.world import PokeWorld
+from poke_sim_bridge.world import RESTING_CONTACT_DISTANCE, PokeWorld
 
 # Contacts whose arm configurations are remembered: more than one extension's candidates.
 CONFIGURATION_CACHE_SIZE = 64
+# m: an object resting against an obstacle has left it once this far from it (_Contacts); the
+# planner's obstacle clearance.
+LEAVING_DISTANCE = 0.005
 
 
 @dataclass(frozen=True)
@@ -60,6 +63,38 @@ class StrikeConfigurations:
     strike: np.ndarray
     contact: np.ndarray
     joint_speed_ratio: float
+
+
+class _Contacts:
+    """What a poke's arm and object have touched so far. An obstacle the object rests against
+    when the poke begins is no collision until the object has moved LEAVING_DISTANCE away
+    from it (a strike that slides the object along a wall it was left against, or turns it
+    away from it, rattles against the wall on the way): after that it is an obstacle like any
+    other. Without this, an object that came to rest against an obstacle could never be
+    poked again (S3: every rollout from it was rejected, and the plan failed with "every node
+    of the tree failed to extend"); where it ends against the obstacle, the planner's
+    clearance check still rejects the pose."""
+
+    def __init__(self, world: PokeWorld, arm_obstacles: frozenset[int],
+                 object_obstacles: frozenset[int]) -> None:
+        self._world = world
+        self._arm_obstacles, self._object_obstacles = arm_obstacles, object_obstacles
+        self._resting = world.within(world.object, object_obstacles, RESTING_CONTACT_DISTANCE)
+        self.arm_collision = self.object_collision = False
+
+    def update(self, arm: bool = True) -> None:
+        """Take in the contacts of the last step (the arm's too, with `arm`)."""
+        world = self._world
+        if arm and world.touching(world.arm.body, self._arm_obstacles):
+            self.arm_collision = True
+        if self._resting:
+            self._resting = world.within(world.object, self._resting, LEAVING_DISTANCE)
+        if world.touched(world.object, self._object_obstacles) - self._resting:
+            self.object_collision = True
+
+    @property
+    def any(self) -> bool:
+        return self.arm_collision or self.object_collision
 
 
 StepHook = Callable[[float], None]
@@ -169,15 +204,17 @@ class PokeSimulator:
             world.arm.stow()
             return PokeOutcome.infeasible(configs)
         world.arm.set_configuration(configs.strike)
-        flags = {'arm_collision': False, 'object_collision': False}
-        sim_time = self._strike(action, flags, on_step)
+        contacts = self._contacts()
+        sim_time = self._strike(action, contacts, on_step)
         world.arm.stow()
         off_table = tipped = False
-        if not any(flags.values()):
-            sim_time, off_table, tipped = self._slide(sim_time, flags, on_step)
+        if not contacts.any:
+            sim_time, off_table, tipped = self._slide(sim_time, contacts, on_step)
         return PokeOutcome(final_pose=world.object_pose(), sim_time=sim_time,
                            off_table=off_table, tipped=tipped,
-                           joint_speed_ratio=configs.joint_speed_ratio, **flags)
+                           arm_collision=contacts.arm_collision,
+                           object_collision=contacts.object_collision,
+                           joint_speed_ratio=configs.joint_speed_ratio)
 
     def execute(self, action: PokeAction, on_step: StepHook | None = None,
                 on_phase: PhaseHook | None = None) -> PokeOutcome:
@@ -202,20 +239,25 @@ class PokeSimulator:
         sim_time = self._move_joints(q_above, s.transfer_speed_fraction, 0.0, on_step)
         sim_time = self._move_joints(configs.strike, s.approach_speed_fraction, sim_time, on_step)
         notify('STRIKING')
-        flags = {'arm_collision': False, 'object_collision': False}
-        sim_time += self._strike(action, flags, on_step, stop_at_object_contact=False)
+        contacts = self._contacts()
+        sim_time += self._strike(action, contacts, on_step, stop_at_object_contact=False)
         notify('RETRACTING')
         sim_time = self._move_joints(q_lift, s.approach_speed_fraction, sim_time, on_step)
         sim_time = self._move_joints(STOW_CONFIGURATION, s.transfer_speed_fraction, sim_time,
                                      on_step)
         # The real object keeps sliding whatever it touched: follow it until it rests.
-        sim_time, off_table, tipped = self._slide(sim_time, flags, on_step,
+        sim_time, off_table, tipped = self._slide(sim_time, contacts, on_step,
                                                   stop_at_object_contact=False)
         return PokeOutcome(final_pose=world.object_pose(), sim_time=sim_time, off_table=off_table,
-                           tipped=tipped, joint_speed_ratio=configs.joint_speed_ratio, **flags)
+                           tipped=tipped, arm_collision=contacts.arm_collision,
+                           object_collision=contacts.object_collision,
+                           joint_speed_ratio=configs.joint_speed_ratio)
 
     # --- phases ----------------------------------------------------------------------------
-    def _strike(self, action: PokeAction, flags: dict[str, bool], on_step: StepHook | None,
+    def _contacts(self) -> _Contacts:
+        return _Contacts(self.world, self._arm_obstacles, self._object_obstacles)
+
+    def _strike(self, action: PokeAction, contacts: _Contacts, on_step: StepHook | None,
                 stop_at_object_contact: bool = True) -> float:
         """Joint-velocity strike to just past the contact point. An arm collision always stops
         it; an object touching an obstacle stops a rollout (the poke is rejected anyway)."""
@@ -236,16 +278,13 @@ class PokeSimulator:
             sim_time += world.time_step
             if on_step is not None:
                 on_step(sim_time)
-            if world.touching(arm.body, self._arm_obstacles):
-                flags['arm_collision'] = True
-            if world.touching(world.object, self._object_obstacles):
-                flags['object_collision'] = True
-            if flags['arm_collision'] or (stop_at_object_contact and flags['object_collision']):
+            contacts.update()
+            if contacts.arm_collision or (stop_at_object_contact and contacts.object_collision):
                 break
         arm.command_velocities(np.zeros(len(ARM_JOINTS)))
         return sim_time
 
-    def _slide(self, sim_time: float, flags: dict[str, bool], on_step: StepHook | None,
+    def _slide(self, sim_time: float, contacts: _Contacts, on_step: StepHook | None,
                stop_at_object_contact: bool = True) -> tuple[float, bool, bool]:
         """Step until the object rests; (sim time, left the table, tipped over)."""
         world, s = self.world, self.settings
@@ -261,10 +300,9 @@ class PokeSimulator:
                 return sim_time, True, False
             if world.object_tilt() > s.max_tilt:
                 return sim_time, False, True
-            if world.touching(world.object, self._object_obstacles):
-                flags['object_collision'] = True
-                if stop_at_object_contact:
-                    break
+            contacts.update(arm=False)
+            if contacts.object_collision and stop_at_object_contact:
+                break
             linear, yaw_rate = world.object_speed()
             if linear < s.rest_linear_speed and yaw_rate < s.rest_yaw_rate:
                 break
@@ -306,9 +344,9 @@ class PokeSimulator:
         state = pb.saveState(physicsClientId=world.client)
         try:
             world.arm.set_configuration(q_strike)
-            flags = {'arm_collision': False, 'object_collision': False}
-            self._strike(action, flags, None, stop_at_object_contact=False)
-            return flags['arm_collision']
+            contacts = self._contacts()
+            self._strike(action, contacts, None, stop_at_object_contact=False)
+            return contacts.arm_collision
         finally:
             pb.restoreState(stateId=state, physicsClientId=world.client)
             pb.removeState(state, physicsClientId=world.client)

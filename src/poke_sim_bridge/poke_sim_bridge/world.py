@@ -19,6 +19,7 @@ from poke_interfaces_py.scenario import Box, Scenario
 from poke_sim_bridge.panda import PandaArm
 
 TIME_STEP = 1.0 / 240.0
+RESTING_CONTACT_DISTANCE = 1e-4  # m: closer than this counts as resting against a body
 
 
 @dataclass(frozen=True)
@@ -137,8 +138,20 @@ class PokeWorld:
     # --- contacts --------------------------------------------------------------------------
     def touching(self, body: int, others: frozenset[int]) -> bool:
         """True if `body` has a contact point with any body in `others` after the last step."""
-        return any(contact[2] in others
-                   for contact in pb.getContactPoints(body, physicsClientId=self.client))
+        return bool(self.touched(body, others))
+
+    def touched(self, body: int, others: frozenset[int]) -> frozenset[int]:
+        """The bodies of `others` that `body` has a contact point with after the last step."""
+        return frozenset(contact[2] for contact in
+                         pb.getContactPoints(body, physicsClientId=self.client)
+                         if contact[2] in others)
+
+    def within(self, body: int, others: frozenset[int], distance: float) -> frozenset[int]:
+        """The bodies of `others` closer than `distance` (m) to `body` now, without stepping (a
+        geometric query: it leaves the simulation's state alone). After a step, contact points
+        appear for those within RESTING_CONTACT_DISTANCE (at a gap of 1 mm there are none)."""
+        return frozenset(other for other in others if pb.getClosestPoints(
+            body, other, distance, physicsClientId=self.client))
 
     def step(self) -> None:
         pb.stepSimulation(physicsClientId=self.client)

@@ -88,6 +88,20 @@ def test_strike_through_obstacle_reports_collision():
     assert 'obstacle' in outcome.reason
 
 
+def test_an_object_resting_against_a_wall_slides_along_it_but_still_hits_another():
+    # A wall along the object's +y face, touching it, from just past the striking hand on;
+    # striking the -x face slides the object along the wall.
+    side = Box(center=(0.63, BOX_SIZE[1] / 2.0 + 0.01), size=(0.28, 0.02, 0.1))
+    front = Box(center=(0.6, 0.0), size=(0.02, 0.1, 0.1))  # across the slide's way
+    with PokeWorld(make_scenario(obstacles=(side,))) as world:
+        slide = PokeSimulator(world).simulate(START, poke(MINUS_X_FACE, 0.5))
+    with PokeWorld(make_scenario(obstacles=(side, front))) as world:
+        blocked = PokeSimulator(world).simulate(START, poke(MINUS_X_FACE, 0.5))
+    assert slide.ok, slide.reason
+    assert slide.final_pose.x - START.x > 0.03
+    assert blocked.object_collision
+
+
 def test_arm_sweeping_into_obstacle_reports_arm_collision():
     # A post beside the strike path, low enough that the hand sweeps through it.
     post = Box(center=(0.435, 0.06), size=(0.02, 0.02, 0.1))
