@@ -19,6 +19,9 @@ from poke_interfaces_py.scenario import Box, Scenario
 from poke_sim_bridge.panda import PandaArm
 
 TIME_STEP = 1.0 / 240.0
+# Object placements after which the world is rebuilt in a fresh simulation (`_rebuild`):
+# 2,000 cost one rebuild (about 70 ms) per 5-10 s of rollouts.
+REBUILD_AFTER_PLACEMENTS = 2000
 RESTING_CONTACT_DISTANCE = 1e-4  # m: closer than this counts as resting against a body
 
 
@@ -43,23 +46,11 @@ class PokeWorld:
         self.scenario = scenario
         self.time_step = time_step
         self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
-        pb.setGravity(0.0, 0.0, -9.81, physicsClientId=self.client)
-        pb.setTimeStep(time_step, physicsClientId=self.client)
-        # Without this, the broadphase's pair order depends on earlier motions (IK probes,
-        # earlier pokes near obstacles) and a poke's outcome drifts with the world's history.
-        pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=self.client)
-        self.table = self._add_table()
-        self.obstacles = [self._add_static_box(box) for box in scenario.static_boxes()]
-        chosen = scenario.robots if robots == 'all' else scenario.robots[:1]
-        self.arms = [PandaArm(self.client, robot.base) for robot in chosen]
-        size = scenario.object.size
-        self._object_shape = pb.createCollisionShape(
-            pb.GEOM_BOX, halfExtents=[s / 2.0 for s in size], physicsClientId=self.client)
-        self._object_visual = pb.createVisualShape(
-            pb.GEOM_BOX, halfExtents=[s / 2.0 for s in size], rgbaColor=[0.2, 0.4, 0.9, 1.0],
-            physicsClientId=self.client)
+        self._robots = scenario.robots if robots == 'all' else scenario.robots[:1]
+        self._build()
         self.object: int | None = None
         self._fresh_at: PlanarPose | None = None
+        self._placements = 0
         self.place_object(scenario.object.start)
 
     @property
@@ -87,6 +78,9 @@ class PokeWorld:
         """
         if self._fresh_at == pose:
             return
+        self._placements += 1
+        if self._placements > REBUILD_AFTER_PLACEMENTS:
+            self._rebuild()
         if self.object is not None:
             pb.removeBody(self.object, physicsClientId=self.client)
         spec = self.scenario.object
@@ -158,6 +152,39 @@ class PokeWorld:
         self._fresh_at = None
 
     # --- construction ----------------------------------------------------------------------
+    def _build(self) -> None:
+        """Everything but the object, in an empty simulation."""
+        pb.setGravity(0.0, 0.0, -9.81, physicsClientId=self.client)
+        pb.setTimeStep(self.time_step, physicsClientId=self.client)
+        # Without this, the broadphase's pair order depends on earlier motions (IK probes,
+        # earlier pokes near obstacles) and a poke's outcome drifts with the world's history.
+        pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=self.client)
+        self.table = self._add_table()
+        self.obstacles = [self._add_static_box(box) for box in self.scenario.static_boxes()]
+        self.arms = [PandaArm(self.client, robot.base) for robot in self._robots]
+        half = [s / 2.0 for s in self.scenario.object.size]
+        self._object_shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half,
+                                                     physicsClientId=self.client)
+        self._object_visual = pb.createVisualShape(
+            pb.GEOM_BOX, halfExtents=half, rgbaColor=[0.2, 0.4, 0.9, 1.0],
+            physicsClientId=self.client)
+
+    def _rebuild(self) -> None:
+        """The same world in a fresh simulation, the arms where they were: PyBullet keeps
+        about 0.85 KB for every body removed after a step (measured: +8.5 MB over 10,000
+        placements), so a planner's world grew by tens of MB over a thousand requests. The
+        body ids come out the same, so references to the old ones stay valid."""
+        configurations = [arm.configuration() for arm in self.arms]
+        ids = (self.table, self.obstacles, [arm.body for arm in self.arms])
+        pb.resetSimulation(physicsClientId=self.client)
+        self._build()
+        if (self.table, self.obstacles, [arm.body for arm in self.arms]) != ids:
+            raise RuntimeError('rebuilding the world gave its bodies other ids')
+        for arm, q in zip(self.arms, configurations):
+            arm.set_configuration(q)
+        self.object = None
+        self._placements = 0
+
     def _add_table(self) -> int:
         table = self.scenario.table
         half = [(table.x_max - table.x_min) / 2.0, (table.y_max - table.y_min) / 2.0,

@@ -174,6 +174,23 @@ def test_poke_outcome_does_not_depend_on_history_near_obstacles():
             assert PokeSimulator(fresh).simulate(pose, action).final_pose == expected
 
 
+def test_a_world_rebuilt_to_free_memory_simulates_as_before(monkeypatch):
+    import poke_sim_bridge.world as world_module
+    monkeypatch.setattr(world_module, 'REBUILD_AFTER_PLACEMENTS', 2)
+    action = poke(MINUS_X_FACE, 0.6, offset=0.03)
+    with PokeWorld(make_scenario()) as world:
+        simulator = PokeSimulator(world)
+        ids = (world.table, world.obstacles, world.arm.body)
+        outcomes = [simulator.simulate(START, action) for _ in range(5)]  # two rebuilds
+        held = world.arm.configuration() + 0.1
+        world.arm.set_configuration(held)
+        world.place_object(PlanarPose(0.45, 0.1, 0.4))  # the third rebuild
+        assert (world.table, world.obstacles, world.arm.body) == ids
+        assert world.arm.configuration() == pytest.approx(held)
+    assert world.object is not None
+    assert len({(o.final_pose, o.sim_time) for o in outcomes}) == 1
+
+
 def test_reanchored_poke_moves_rigidly_with_the_object():
     import pytest
     from poke_interfaces_py.geometry import reanchor
