@@ -254,3 +254,19 @@ def test_a_start_touching_an_obstacle_is_accepted_but_not_one_inside_it():
         assert status is PlanResult.INVALID_START and 'overlaps obstacle' in reason
     finally:
         planner.close()
+
+
+@pytest.mark.parametrize('name', ['pokerrt', 'pokerrt_star'])
+def test_a_box_left_where_every_poke_sweeps_the_arm_into_an_obstacle_is_unmovable(name):
+    # Straddling S5's tunnel (a disturbed run left it there): the divider blocks the hand on
+    # both sides, every poke was stopped by the arm's collision.
+    scenario = load_scenario('s5')
+    planner = make_planner(name, scenario, SimPropagator, PlannerSettings(time_budget_s=60.0))
+    try:
+        stuck = PlanarPose(0.499, -0.007, -0.42)
+        result = planner.solve(PlanningProblem(scenario, stuck, scenario.goal), seed=0)
+    finally:
+        planner.close()
+    assert result.status is PlanResult.NO_PLAN and result.unmovable
+    assert 'no poke of robot 1 moves the object at (0.499, -0.007)' in result.reason
+    assert result.stats.simulated_pokes == result.stats.arm_blocked_pokes > 0

@@ -127,8 +127,7 @@ class PokeRRT(Planner):
             if termination.out_of_time():
                 break
             outcome = next(outcomes)
-            if outcome.infeasibility is None:
-                stats.simulated_pokes += 1
+            stats.count(outcome)
             if not outcome.ok or outcome.final_pose.distance_to(start) < MIN_PROGRESS:
                 continue
             pose = outcome.final_pose
@@ -161,14 +160,18 @@ class PokeRRT(Planner):
                 f'({len(tree)} nodes, {stats.simulated_pokes} simulated pokes)',
                 stats=stats, graph=tree.snapshot())
         root = tree.nodes[0].pose
-        # The root retired and none of its pokes could even be simulated: the arm cannot make
-        # them (simulated pokes that were rejected mean a boxed-in object, not an unmovable one).
-        unmovable = len(tree) == 1 and not tree.active[0] and stats.simulated_pokes == 0
+        # The root retired and every one of its pokes was infeasible or swept the arm into
+        # something: the arm cannot make them (as with a box left straddling S5's tunnel, the
+        # hand blocked on both sides). Pokes the object itself spoiled (it hit an obstacle,
+        # left the table, tipped) mean a boxed-in object, not an unmovable one.
+        unmovable = len(tree) == 1 and not tree.active[0] and \
+            stats.simulated_pokes == stats.arm_blocked_pokes
         if len(tree) >= termination.max_nodes:
             limit = f'the node limit of {termination.max_nodes} nodes'
         elif unmovable:
             limit = (f'no poke of robot 1 moves the object at ({root.x:.3f}, {root.y:.3f}): '
-                     'every one tried from there was infeasible')
+                     'every one tried from there was infeasible or swept the arm into an '
+                     'obstacle')
         else:
             limit = 'every node of the tree failed to extend'
         return PlanningResult(

@@ -294,8 +294,7 @@ class PokeRRTStar(PokeRRT):
                     outcome: PokeOutcome) -> int | None:
         """Add the `outcome` of `action` from node `near` if it is valid and new."""
         start = search.tree.nodes[near].pose
-        if outcome.infeasibility is None:
-            search.stats.simulated_pokes += 1
+        search.stats.count(outcome)
         if (not outcome.ok or outcome.final_pose.distance_to(start) < MIN_PROGRESS
                 or not self.usable(start, action, outcome.final_pose,
                                    search.tree.nodes[near].pokes == 0)):

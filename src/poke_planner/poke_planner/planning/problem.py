@@ -12,6 +12,7 @@ import time
 from dataclasses import dataclass, field
 
 from poke_interfaces_py.domain import PlanarPose, PlanResult, PokePlan
+from poke_interfaces_py.outcome import PokeOutcome
 from poke_interfaces_py.scenario import GoalRegion, Scenario
 
 
@@ -55,12 +56,21 @@ class PlanningStats:
     planning_time_s: float = 0.0
     num_nodes: int = 0
     simulated_pokes: int = 0
+    arm_blocked_pokes: int = 0  # of those, the ones an arm collision stopped
     iterations: int = 0
     initial_pokes: int | None = None  # pokes of the first solution found (anytime planners)
     predicted_success: float = math.nan  # fraction of object samples the last poke reaches
     # the goal in (NaN: not checked, robust_samples = 0)
     robustness_pokes: int = 0  # pokes re-simulated under the object samples
     nominal_fallback: bool = False  # no plan passed the robustness checks: planned nominally
+
+    def count(self, outcome: PokeOutcome) -> None:
+        """Count a rollout: simulated unless it was infeasible, and apart those the arm's
+        collision stopped (a start from which every poke was one or the other cannot be
+        moved by robot 1)."""
+        if outcome.infeasibility is None:
+            self.simulated_pokes += 1
+            self.arm_blocked_pokes += outcome.arm_collision
 
 
 @dataclass(frozen=True)
