@@ -2,7 +2,8 @@
 
 Feasibility: IK for the striking configuration (hand pointing down at the striking point,
 yaw along the strike direction), the contact configuration reached from it, both free of
-collisions, and the joint velocities J^+ v_EE within the URDF limits at both. Strike: the
+collisions, IK for the approach above the striking point and the lift after the strike (the
+driver's moves), and the joint velocities J^+ v_EE within the URDF limits at both. Strike: the
 arm starts at rest at the striking configuration and moves along the strike direction under
 joint-velocity control until the end effector is `follow_through` past the contact point;
 then it retracts (teleported to its stowed configuration: in a rollout only the object's
@@ -58,11 +59,19 @@ class PokeSettings:
 
 @dataclass(frozen=True)
 class StrikeConfigurations:
-    """Arm configurations at the striking and contact points, and the worst joint-speed ratio."""
+    """Arm configurations at the striking and contact points, and the worst joint-speed ratio;
+    and those above the striking point and after the lift (the driver's approach and
+    retreat: a poke without them is infeasible, in rollouts too)."""
 
     strike: np.ndarray
     contact: np.ndarray
     joint_speed_ratio: float
+    above: np.ndarray
+    lift: np.ndarray
+
+
+ArmPath = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""Striking, contact, above-the-striking-point and lift configurations."""
 
 
 class _Contacts:
@@ -130,7 +139,8 @@ class PokeSimulator:
                                  f'joint velocity limits exceeded: joint {joint + 1} needs '
                                  f'{ratio * limit:.2f} rad/s at the {where} point '
                                  f'(limit {limit:.3f} rad/s) for {action.speed:.2f} m/s')
-        return StrikeConfigurations(configs[0], configs[1], ratio)
+        strike, contact, above, lift = configs
+        return StrikeConfigurations(strike, contact, ratio, above, lift)
 
     def max_speed(self, start: PlanarPose, action: PokeAction) -> float | Infeasibility:
         """The fastest end-effector speed (m/s) within the joint velocity limits for this poke
@@ -146,8 +156,7 @@ class PokeSimulator:
                                               unit.direction, 1.0)
         return 1.0 / ratio
 
-    def _cached_arm_configurations(
-            self, action: PokeAction) -> tuple[np.ndarray, np.ndarray] | Infeasibility:
+    def _cached_arm_configurations(self, action: PokeAction) -> ArmPath | Infeasibility:
         """`_arm_configurations`, remembered for the last CONFIGURATION_CACHE_SIZE contacts."""
         key = (self.world.object_pose(), action.contact_point, action.normal,
                action.striking_point, action.height)
@@ -160,7 +169,7 @@ class PokeSimulator:
                 cache.popitem(last=False)
         return cache[key]
 
-    def _joint_speed_ratio(self, configs: tuple[np.ndarray, np.ndarray], direction: tuple,
+    def _joint_speed_ratio(self, configs: ArmPath, direction: tuple,
                            speed: float) -> tuple[float, int, str]:
         """Worst |qd_i| / limit_i over the striking and contact configurations, its joint and where."""
         arm = self.world.arm
@@ -172,9 +181,9 @@ class PokeSimulator:
             worst = max(worst, (float(ratios[joint]), joint, where))
         return worst
 
-    def _arm_configurations(
-            self, action: PokeAction) -> tuple[np.ndarray, np.ndarray] | Infeasibility:
-        """IK for the striking and contact points, both collision-free, or the reason not."""
+    def _arm_configurations(self, action: PokeAction) -> ArmPath | Infeasibility:
+        """IK for the striking and contact points, both collision-free, and for the approach
+        above the striking point and the lift after the strike; or the reason not."""
         arm = self.world.arm
         yaw = action.direction_yaw
         q_strike = arm.solve_ik(np.array([*action.striking_point, action.height]), yaw)
@@ -192,7 +201,20 @@ class PokeSimulator:
         if self._arm_in_collision(q_contact, ignore_object=True):
             return Infeasibility(InfeasibleKind.CONTACT_POINT_COLLISION,
                                  'arm collides at the contact configuration')
-        return q_strike, q_contact
+        # The arm comes down onto the striking point and lifts away after the strike
+        # (`execute`): a rollout without those configurations planned pokes the driver then
+        # refused, and the replan from the same pose planned them again (two nominal S5 goals
+        # of a disturbed run ended at the replan limit so).
+        rise = np.array([0.0, 0.0, self.settings.approach_height])
+        end = np.array([*action.contact_point, action.height]) + \
+            self.settings.follow_through * np.array([*action.direction, 0.0])
+        q_above = arm.solve_ik(np.array([*action.striking_point, action.height]) + rise, yaw,
+                               seed=q_strike)
+        q_lift = arm.solve_ik(end + rise, yaw, seed=q_contact)
+        if q_above is None or q_lift is None:
+            return Infeasibility(InfeasibleKind.NO_APPROACH,
+                                 'no collision-free approach from above the striking point')
+        return q_strike, q_contact, q_above, q_lift
 
     def simulate(self, start: PlanarPose, action: PokeAction,
                  on_step: StepHook | None = None) -> PokeOutcome:
@@ -228,21 +250,20 @@ class PokeSimulator:
         """
         world, arm = self.world, self.world.arm
         resting = arm.configuration()  # IK queries teleport the arm: put it back afterwards
-        plan = self._execution_configurations(action)
+        configs = self._execution_configurations(action)
         arm.set_configuration(resting)
-        if isinstance(plan, Infeasibility):
-            return PokeOutcome.infeasible(plan)
-        configs, q_above, q_lift = plan
+        if isinstance(configs, Infeasibility):
+            return PokeOutcome.infeasible(configs)
         notify = on_phase or (lambda phase: None)
         notify('MOVING')
         s = self.settings
-        sim_time = self._move_joints(q_above, s.transfer_speed_fraction, 0.0, on_step)
+        sim_time = self._move_joints(configs.above, s.transfer_speed_fraction, 0.0, on_step)
         sim_time = self._move_joints(configs.strike, s.approach_speed_fraction, sim_time, on_step)
         notify('STRIKING')
         contacts = self._contacts()
         sim_time += self._strike(action, contacts, on_step, stop_at_object_contact=False)
         notify('RETRACTING')
-        sim_time = self._move_joints(q_lift, s.approach_speed_fraction, sim_time, on_step)
+        sim_time = self._move_joints(configs.lift, s.approach_speed_fraction, sim_time, on_step)
         sim_time = self._move_joints(STOW_CONFIGURATION, s.transfer_speed_fraction, sim_time,
                                      on_step)
         # The real object keeps sliding whatever it touched: follow it until it rests.
@@ -309,27 +330,17 @@ class PokeSimulator:
         return sim_time, False, False
 
     def _execution_configurations(
-            self, action: PokeAction
-    ) -> tuple[StrikeConfigurations, np.ndarray, np.ndarray] | Infeasibility:
-        """Strike configurations plus the ones above the striking point and after the lift,
-        for a strike whose replay does not touch an obstacle (`_strike_touches`)."""
+            self, action: PokeAction) -> StrikeConfigurations | Infeasibility:
+        """The strike's configurations, for a strike whose replay does not touch an obstacle
+        (`_strike_touches`)."""
         configs = self.strike_configurations(action)
         if isinstance(configs, Infeasibility):
             return configs
-        arm, rise = self.world.arm, np.array([0.0, 0.0, self.settings.approach_height])
-        end = np.array([*action.contact_point, action.height]) + \
-            self.settings.follow_through * np.array([*action.direction, 0.0])
-        q_above = arm.solve_ik(np.array([*action.striking_point, action.height]) + rise,
-                               action.direction_yaw, seed=configs.strike)
-        q_lift = arm.solve_ik(end + rise, action.direction_yaw, seed=configs.contact)
-        if q_above is None or q_lift is None:
-            return Infeasibility(InfeasibleKind.NO_APPROACH,
-                                 'no collision-free approach from above the striking point')
         if self._strike_touches(action, configs.strike):
             return Infeasibility(InfeasibleKind.STRIKE_PATH_COLLISION,
                                  'the arm would touch an obstacle or the table on the way '
                                  'through the strike')
-        return configs, q_above, q_lift
+        return configs
 
     def _strike_touches(self, action: PokeAction, q_strike: np.ndarray) -> bool:
         """Whether the strike, replayed in this world as a rollout makes it (from the striking

@@ -127,6 +127,21 @@ def test_execution_refuses_a_strike_whose_path_touches_an_obstacle_between_its_e
         assert world.object_pose().distance_to(START) < 1e-3
 
 
+def test_a_poke_the_arm_cannot_come_down_to_is_infeasible_in_rollouts_too(simulator):
+    # Close to the base, striking back towards it: the striking point is reachable, the
+    # point 12 cm above it (where the driver's arm comes down from) is not.
+    pose = PlanarPose(0.44, 0.16, 2.7)
+    action = poke(MINUS_Y_FACE, 0.5, pose=pose)
+    rollout = simulator.simulate(pose, action)
+    assert rollout.infeasibility is not None
+    assert rollout.infeasibility.kind is InfeasibleKind.NO_APPROACH
+    assert simulator.max_speed(pose, action) == rollout.infeasibility
+    with PokeWorld(make_scenario()) as world:
+        world.place_object(pose)
+        executed = PokeSimulator(world).execute(action)
+    assert executed.infeasibility == rollout.infeasibility
+
+
 def test_poke_beyond_joint_velocity_limits_is_refused_with_reason(simulator):
     outcome = simulator.simulate(START, poke(MINUS_X_FACE, 1.0))
     assert outcome.infeasibility is not None
