@@ -175,7 +175,7 @@ class PokeSimulator:
         arm = self.world.arm
         velocity = speed * np.array([*direction, 0.0])
         worst = (0.0, 0, 'striking')
-        for where, q in zip(('striking', 'contact'), configs):
+        for where, q in zip(('striking', 'contact'), configs[:2]):
             ratios = np.abs(arm.joint_velocities_for(q, velocity)) / arm.velocity_limits
             joint = int(np.argmax(ratios))
             worst = max(worst, (float(ratios[joint]), joint, where))
@@ -213,7 +213,8 @@ class PokeSimulator:
         q_lift = arm.solve_ik(end + rise, yaw, seed=q_contact)
         if q_above is None or q_lift is None:
             return Infeasibility(InfeasibleKind.NO_APPROACH,
-                                 'no collision-free approach from above the striking point')
+                                 'no approach from above the striking point, or no lift after '
+                                 'the strike (IK failed)')
         return q_strike, q_contact, q_above, q_lift
 
     def simulate(self, start: PlanarPose, action: PokeAction,

@@ -142,8 +142,9 @@ class PokeWorld:
 
     def within(self, body: int, others: frozenset[int], distance: float) -> frozenset[int]:
         """The bodies of `others` closer than `distance` (m) to `body` now, without stepping (a
-        geometric query: it leaves the simulation's state alone). After a step, contact points
-        appear for those within RESTING_CONTACT_DISTANCE (at a gap of 1 mm there are none)."""
+        geometric query: it leaves the simulation's state alone). A step gives contact points
+        only with bodies touched or overlapped (at a gap of 1 mm, none): within
+        RESTING_CONTACT_DISTANCE is the same test before any step."""
         return frozenset(other for other in others if pb.getClosestPoints(
             body, other, distance, physicsClientId=self.client))
 
