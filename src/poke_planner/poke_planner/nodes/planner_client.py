@@ -45,7 +45,8 @@ DELIVERY_WAIT_S = 2.0
 status) may take to arrive after the answer."""
 
 BUSY_RETRY_S = 0.5
-"""Pause before asking a planner that was busy with another request again."""
+"""Longest pause before asking a planner that was busy with another request again (it is
+asked at once when its health says idle)."""
 
 LOST_AFTER_S = 2.0
 """A request still unanswered while the planner's health has said idle this long never
@@ -165,7 +166,11 @@ class PlannerClient:
                 raise GoalEnded(ExecutorState.FAILED,
                                 f'the planner found no plan ({status.message}): '
                                 f"{status.values.get('reason', '')}", cause)
-            wait(lambda: None, min(time.monotonic() + BUSY_RETRY_S, deadline), None)
+            # Ask again once the planner is free (its health says idle: within milliseconds
+            # of the answer to a request this client just abandoned, as on a preemption), or
+            # after BUSY_RETRY_S if it is busy with somebody else's long request.
+            wait(lambda: self._freed(sent), min(time.monotonic() + BUSY_RETRY_S, deadline),
+                 None)
 
     def planner_scenario(self, timeout_s: float, wait: Wait) -> str:
         """The planner node's `scenario` parameter (a name or a path)."""
@@ -228,6 +233,11 @@ class PlannerClient:
                 time.monotonic() - max(self._idle_since, sent) >= LOST_AFTER_S:
             return True
         return None
+
+    def _freed(self, sent: float) -> bool | None:
+        """True if the planner's health has said idle since a request sent at `sent` that it
+        refused as busy, under the lock."""
+        return True if self._idle_since is not None and self._idle_since >= sent else None
 
     def _failure_of(self, request_id: int, sent: float) -> Status | None:
         """The planner's failure status of request `request_id` sent at `sent` (a busy retry
