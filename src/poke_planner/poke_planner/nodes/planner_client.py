@@ -138,7 +138,10 @@ class PlannerClient:
             future.add_done_callback(self._notify)
             lost = False
             try:
-                lost = wait(lambda: future.done() or self._gone(sent) or self._lost(sent),
+                # Silence counts from the first send: a resend (a lost request, a busy retry)
+                # must not restart it, or a planner killed mid-request would be resent to
+                # every LOST_AFTER_S and never declared gone.
+                lost = wait(lambda: future.done() or self._gone(asked) or self._lost(sent),
                             deadline, f'the planner did not answer within {timeout_s:g} s') \
                     and not future.done()
             finally:
@@ -211,17 +214,17 @@ class PlannerClient:
             if future.done():
                 return future
 
-    def _gone(self, sent: float) -> None:
-        """Raise GoalEnded(FAILED, PLANNER) if the planner has gone during a request sent at
-        `sent`: its service left the graph, or its health beat (once heard) stopped for
-        `silence_s` (a killed process stays in the graph until discovery notices). Under the
-        lock."""
+    def _gone(self, asked: float) -> None:
+        """Raise GoalEnded(FAILED, PLANNER) if the planner has gone during a request first
+        sent at `asked`: its service left the graph, or its health beat (once heard) stopped
+        for `silence_s` (a killed process stays in the graph until discovery notices). Under
+        the lock."""
         if not self._client.service_is_ready():
             raise GoalEnded(ExecutorState.FAILED, f'the planner ({self._planner_node}) is '
                             f'gone: {PLAN_POKE_SERVICE} disappeared during the request',
                             FailureCause.PLANNER)
         if self._heard is not None and \
-                time.monotonic() - max(self._heard, sent) > self._silence_s:
+                time.monotonic() - max(self._heard, asked) > self._silence_s:
             raise GoalEnded(ExecutorState.FAILED, f'the planner ({self._planner_node}) is '
                             f'gone: no health from it on {DIAGNOSTICS_TOPIC} for '
                             f'{self._silence_s:g} s during the request', FailureCause.PLANNER)
