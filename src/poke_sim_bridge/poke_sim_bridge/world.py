@@ -132,7 +132,8 @@ class PokeWorld:
     # --- contacts --------------------------------------------------------------------------
     def touching(self, body: int, others: frozenset[int]) -> bool:
         """True if `body` has a contact point with any body in `others` after the last step."""
-        return bool(self.touched(body, others))
+        return any(contact[2] in others
+                   for contact in pb.getContactPoints(body, physicsClientId=self.client))
 
     def touched(self, body: int, others: frozenset[int]) -> frozenset[int]:
         """The bodies of `others` that `body` has a contact point with after the last step."""
