@@ -6,7 +6,7 @@ VENV := .venv
 VPY := $(VENV)/bin/python
 DEPS_STAMP := $(VENV)/.deps-installed
 BUILD_STAMP := install/.build-stamp
-SOURCES := $(shell find src config -type f -not -path '*/__pycache__/*' 2>/dev/null)
+SOURCES := $(shell find src -type f -not -path '*/__pycache__/*' 2>/dev/null)
 # Source the venv and the colcon overlay, the way a user's shell would.
 RUN := source $(VENV)/bin/activate && source install/setup.bash &&
 

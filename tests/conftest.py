@@ -1,7 +1,7 @@
 """Fixtures of the workspace-level tests: installed nodes and the stack client in their domain.
 
 The stacks run the installed executables as separate processes (`launcher.Stack`) with the
-parameter files of config/ plus test overrides, each in a DDS domain of its own, and the
+parameter files of each package's config/ plus test overrides, each in a DDS domain of its own, and the
 tests talk to them through `tools.stack_client.StackClient`, the client `make demo` and
 `make bench-stack` use: every wait spins the client until a condition holds, with a
 deadline, and raises StackError (failing the test, with the node logs) when it does not or
@@ -26,22 +26,22 @@ from poke_planner.tools.launcher import (
     EXECUTOR, PLANNER, RECORDER, SIM_BRIDGE, NodeSpec, Stack,
 )
 from poke_planner.tools.stack_client import StackClient
+from poke_planner.tools.stack_session import params_file
 
-CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 
 def node_specs(scenario: str, sim: dict[str, Any], planner: dict[str, Any],
                executor: dict[str, Any]) -> dict[str, NodeSpec]:
-    """The stack's nodes with the config/ files and the tests' defaults plus overrides.
+    """The stack's nodes with the packages' config/ files and the tests' defaults plus overrides.
 
     Defaults: strikes as fast as the physics runs, a 60 s planning budget, a 3 s driver
     timeout (so a dead sim bridge is noticed quickly).
     """
     return {
-        SIM_BRIDGE: NodeSpec('poke_sim_bridge', SIM_BRIDGE, [str(CONFIG_DIR / 'sim_bridge.yaml')],
+        SIM_BRIDGE: NodeSpec('poke_sim_bridge', SIM_BRIDGE, [str(params_file('poke_sim_bridge', 'sim_bridge'))],
                              {'scenario': scenario, 'real_time_factor': 0.0, **sim}),
-        PLANNER: NodeSpec('poke_planner', PLANNER, [str(CONFIG_DIR / 'planner.yaml')],
+        PLANNER: NodeSpec('poke_planner', PLANNER, [str(params_file('poke_planner', 'planner'))],
                           {'scenario': scenario, 'time_budget_s': 60.0, **planner}),
-        EXECUTOR: NodeSpec('poke_planner', EXECUTOR, [str(CONFIG_DIR / 'executor.yaml')],
+        EXECUTOR: NodeSpec('poke_planner', EXECUTOR, [str(params_file('poke_planner', 'executor'))],
                            {'driver_timeout_s': 3.0, **executor}),
     }
 

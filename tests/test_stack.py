@@ -35,7 +35,8 @@ from poke_planner.tools.launcher import NodeSpec, Stack, wait_for
 
 pytestmark = pytest.mark.stack
 
-CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
+SRC = Path(__file__).resolve().parents[1] / 'src'
+EXECUTOR_CONFIG = SRC / 'poke_planner/config/executor.yaml'
 
 RUN_TIMEOUT_S = 90.0
 """One s1 goal: a plan within the 60 s test budget, then a few pokes at full speed."""
@@ -206,7 +207,7 @@ def test_the_executor_learns_a_slipperier_object_within_two_pokes(start_stack):
 
 
 def test_an_object_beyond_reach_fails_at_once_saying_where_it_is(start_stack, tmp_path):
-    scenario = yaml.safe_load((CONFIG_DIR / 's1.yaml').read_text())
+    scenario = yaml.safe_load((SRC / 'poke_interfaces_py/config/s1.yaml').read_text())
     scenario['object']['start'] = [1.25, 0.30, 0.0]
     path = tmp_path / 'beyond_reach.yaml'
     path.write_text(yaml.safe_dump(scenario))
@@ -224,7 +225,7 @@ def test_an_object_beyond_reach_fails_at_once_saying_where_it_is(start_stack, tm
 # --- configuration ------------------------------------------------------------------------
 
 def test_the_config_file_documents_the_node_defaults():
-    config = yaml.safe_load((CONFIG_DIR / 'executor.yaml').read_text())
+    config = yaml.safe_load(EXECUTOR_CONFIG.read_text())
     documented = config['executor_node']['ros__parameters']
     assert documented == {**{f.name: f.default for f in fields(ExecutorParameters)},
                           'estimation': {f.name: f.default for f in fields(EstimatorSettings)}}
@@ -233,7 +234,7 @@ def test_the_config_file_documents_the_node_defaults():
 def test_an_invalid_parameter_stops_the_node_with_its_name(tmp_path):
     with Stack(tmp_path) as stack:
         process = stack.start(NodeSpec('poke_planner', 'executor_node',
-                                       [str(CONFIG_DIR / 'executor.yaml')],
+                                       [str(EXECUTOR_CONFIG)],
                                        {'replan_position_m': -1.0}))
         assert wait_for(lambda: process.poll() is not None, timeout=30.0)
         assert process.returncode == 1

@@ -11,9 +11,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        # The workspace's config/ (scenarios and node parameters) is installed here so
-        # that installed nodes find scenarios by name, as on a ROS install.
-        ('share/' + package_name + '/config', sorted(glob('../../config/*.yaml'))),
+        # The scenarios, installed so that installed nodes find them by name.
+        ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -21,6 +20,6 @@ setup(
     maintainer_email='pokerrt@example.com',
     description='Contract of the PokeRRT stack: names, QoS, domain types, conversions.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
     entry_points={'console_scripts': []},
 )

@@ -1,3 +1,5 @@
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = 'poke_planner'
@@ -9,8 +11,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', ['../../config/planner.yaml',
-                                                  '../../config/executor.yaml']),
+        ('share/' + package_name + '/config', sorted(glob('config/*'))),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -18,7 +19,7 @@ setup(
     maintainer_email='pokerrt@example.com',
     description='PokeRRT planners, planner_node and executor_node.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
     entry_points={'console_scripts': [
         'planner_node = poke_planner.nodes.planner_node:main',
         'executor_node = poke_planner.nodes.executor_node:main',

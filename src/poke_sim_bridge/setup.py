@@ -1,3 +1,5 @@
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = 'poke_sim_bridge'
@@ -9,7 +11,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', ['../../config/sim_bridge.yaml']),
+        ('share/' + package_name + '/config', sorted(glob('config/*'))),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -17,7 +19,7 @@ setup(
     maintainer_email='pokerrt@example.com',
     description='PyBullet poke simulation and the sim_bridge_node.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    extras_require={'test': ['pytest']},
     entry_points={'console_scripts': [
         'sim_bridge_node = poke_sim_bridge.sim_bridge_node:main',
     ]},

@@ -35,7 +35,7 @@ def config_dir() -> Path:
     2. the installed share directory `<prefix>/share/poke_interfaces_py/config`, if
        ament_index finds the package (after sourcing the install's `setup.bash`);
     3. only if this module is imported from a source checkout, i.e. it lies at
-       `<workspace>/src/poke_interfaces_py/poke_interfaces_py/`: `<workspace>/config`.
+       `<package>/poke_interfaces_py/` of a source tree: the package's own `config/`.
 
     Raises `ScenarioError` if none applies (an installed copy imported without its prefix on
     `AMENT_PREFIX_PATH`): a path relative to an installed file would point nowhere useful.
@@ -52,7 +52,7 @@ def config_dir() -> Path:
         return share / 'config'
     here = Path(__file__).resolve()
     if here.parents[2].name == 'src':
-        return here.parents[3] / 'config'
+        return here.parents[1] / 'config'
     raise ScenarioError(f'no scenario config directory: set ${CONFIG_DIR_ENV} or source the '
                         "install's setup.bash so that ament_index finds poke_interfaces_py")
 

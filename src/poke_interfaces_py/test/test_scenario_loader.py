@@ -16,7 +16,7 @@ from poke_interfaces_py.scenario_loader import (ScenarioError, config_dir, load_
 
 pytestmark = pytest.mark.unit
 
-WORKSPACE_CONFIG = Path(__file__).resolve().parents[3] / 'config'
+WORKSPACE_CONFIG = Path(__file__).resolve().parents[1] / 'config'
 NAMES = [f's{i}' for i in range(1, 7)]
 GRIPPER_OPENING = 0.10
 
@@ -137,12 +137,12 @@ def without_env_or_ament(monkeypatch: pytest.MonkeyPatch, module_file: Path) -> 
     monkeypatch.setattr(scenario_loader, '__file__', str(module_file))
 
 
-def test_source_checkout_falls_back_to_the_workspace_config(
+def test_source_checkout_falls_back_to_the_package_config(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     workspace = tmp_path.resolve() / 'ws'
     without_env_or_ament(
         monkeypatch, workspace / 'src/poke_interfaces_py/poke_interfaces_py/scenario_loader.py')
-    assert config_dir() == workspace / 'config'
+    assert config_dir() == workspace / 'src/poke_interfaces_py/config'
 
 
 def test_installed_copy_without_ament_has_no_fallback(

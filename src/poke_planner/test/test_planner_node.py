@@ -40,7 +40,7 @@ from poke_planner.tools.stack_client import StackClient
 
 pytestmark = pytest.mark.stack
 
-PARAMS_FILE = Path(__file__).resolve().parents[3] / 'config' / 'planner.yaml'
+PARAMS_FILE = Path(__file__).resolve().parents[1] / 'config' / 'planner.yaml'
 SCENARIO = load_scenario('s1')
 HALF_HEIGHT = SCENARIO.object.half_height
 START = SCENARIO.object.start

@@ -43,17 +43,17 @@ TIMED_OUT = 'TIMEOUT'
 
 
 def params_file(package: str, name: str) -> Path:
-    """config/<name>.yaml: the installed share/<package>/config copy, else the workspace's.
-
-    The workspace is the parent of the install/ directory in use, else the current directory.
-    """
+    """<name>.yaml of `package`: its installed share/<package>/config copy, else the one in
+    the source tree (src/<package>/config, next to the install/ directory in use or under the
+    current directory)."""
     candidates = []
     try:
         from ament_index_python.packages import get_package_share_directory
         candidates.append(Path(get_package_share_directory(package)) / 'config')
     except (ImportError, LookupError, ValueError):
         pass
-    candidates += [find_install_dir().parent / 'config', Path.cwd() / 'config']
+    candidates += [root / 'src' / package / 'config' for root in (find_install_dir().parent,
+                                                                   Path.cwd())]
     for directory in candidates:
         if (directory / f'{name}.yaml').is_file():
             return directory / f'{name}.yaml'
