@@ -14,8 +14,9 @@ from rclpy.context import Context
 from rclpy.parameter import Parameter
 
 from poke_interfaces_py.domains import release_domain_id, reserve_domain_id
+from poke_interfaces_py.parameters import current_settings
 from poke_interfaces_py.settings import SettingError
-from poke_planner.nodes.executor_node import ExecutorNode
+from poke_planner.nodes.executor_node import ExecutorNode, ExecutorParameters
 from poke_planner.nodes.planner_node import PlannerNode
 from poke_planner.nodes.recorder_node import RecorderNode
 from poke_sim_bridge.sim_bridge_node import SimBridgeNode
@@ -65,7 +66,8 @@ def test_a_number_parameter_takes_an_integer_and_keeps_its_type_and_range(contex
         assert node.parameters.goal_timeout_s == 120.0
         assert node.get_parameter('goal_timeout_s').type_ is Parameter.Type.DOUBLE
         descriptor = node.describe_parameter('goal_timeout_s')
-        assert descriptor.type == ParameterType.PARAMETER_DOUBLE and descriptor.read_only
+        assert descriptor.type == ParameterType.PARAMETER_DOUBLE and not descriptor.read_only
+        assert node.describe_parameter('model_step').read_only
         assert (descriptor.floating_point_range[0].from_value,
                 descriptor.floating_point_range[0].to_value) == (1.0, 86400.0)
         assert node.describe_parameter('max_replans').integer_range[0].to_value == 1000
@@ -89,3 +91,21 @@ def test_the_planner_parameter_offers_the_registrys_planners(context):
 def test_a_recorder_refuses_an_output_that_exists_as_a_parameter_error(context, tmp_path):
     with pytest.raises(SettingError, match="parameter 'output': .* exists already"):
         build(RecorderNode, context, output=str(tmp_path))
+
+
+def test_the_executors_thresholds_and_timeouts_change_at_run_time_the_rest_stay_fixed(context):
+    node = build(ExecutorNode, context)
+    try:
+        whole, too_far, fixed = (node.set_parameters([Parameter(name, value=value)])[0]
+                                 for name, value in (('goal_timeout_s', 30),
+                                                     ('replan_position_m', 5.0),
+                                                     ('planner_node', 'other_planner')))
+        assert whole.successful, whole.reason
+        assert node.get_parameter('goal_timeout_s').value == 30.0
+        assert current_settings(node, ExecutorParameters).goal_timeout_s == 30.0
+        assert not too_far.successful and 'replan_position_m' in too_far.reason
+        assert not fixed.successful and 'read-only' in fixed.reason
+        assert 'settable at run time' in node.describe_parameter('goal_timeout_s').description
+        assert 'read-only' in node.describe_parameter('planner_node').description
+    finally:
+        node.destroy_node()

@@ -323,8 +323,9 @@ def test_bad_parameters_stop_the_node_with_a_clear_error(tmp_path: Path) -> None
             assert 'Traceback' not in log, log
 
 
-def test_the_object_model_is_set_at_run_time_and_a_bad_value_refused(
+def test_run_time_parameters_apply_from_the_next_request_and_bad_values_are_refused(
         planner: PlannerHarness) -> None:
+    # The test process is a client of its own, as `ros2 param set` would be.
     parameters = AsyncParameterClient(planner.node, PLANNER)
     assert planner.spin_until(parameters.services_are_ready, TOPIC_TIMEOUT_S)
 
@@ -337,20 +338,34 @@ def test_the_object_model_is_set_at_run_time_and_a_bad_value_refused(
     _, status = planner.call(plan_request())
     assert float_value(status, 'object_friction') == pytest.approx(nominal.friction)
     assert float_value(status, 'object_mass') == pytest.approx(nominal.mass)
+    assert int_value(status, 'seed') == 0
     try:
-        (negative,), (read_only,) = set_parameters(object_friction=-0.2), set_parameters(seed=3)
+        (negative,), (too_short,), (read_only,) = (
+            set_parameters(object_friction=-0.2), set_parameters(time_budget_s=0.0),
+            set_parameters(rollout_workers=1))
         assert not negative.successful and '-0.2' in negative.reason
-        assert not read_only.successful
+        assert not too_short.successful and 'time_budget_s' in too_short.reason
+        assert not read_only.successful and 'read-only' in read_only.reason
         assert all(r.successful for r in set_parameters(object_friction=0.75 * nominal.friction,
-                                                        object_mass=1.2 * nominal.mass))
+                                                        object_mass=1.2 * nominal.mass, seed=3))
         _, status = planner.call(plan_request())
         assert_result(status, PlanResult.SUCCESS)
         assert float_value(status, 'object_friction') == pytest.approx(0.75 * nominal.friction)
         assert float_value(status, 'object_mass') == pytest.approx(1.2 * nominal.mass)
+        assert int_value(status, 'seed') == 3
         assert 'planning for an object of friction' in planner.log()
-    finally:  # the other tests of this module plan for the nominal object
-        assert all(r.successful for r in set_parameters(object_friction=nominal.friction,
-                                                        object_mass=nominal.mass))
+        # An integer for a number parameter is taken as that number, as at start-up; a budget
+        # far too short for s1 times the next request out.
+        (whole_seconds,) = set_parameters(time_budget_s=1)
+        assert whole_seconds.successful, whole_seconds.reason
+        assert all(r.successful for r in set_parameters(time_budget_s=0.01))
+        _, status = planner.call(plan_request())
+        assert_result(status, PlanResult.TIMEOUT)
+        assert float_value(status, 'planning_time_s') < 1.0
+    finally:  # the other tests of this module plan with the start-up parameters
+        assert all(r.successful for r in set_parameters(
+            object_friction=nominal.friction, object_mass=nominal.mass, seed=0,
+            time_budget_s=TIME_BUDGET_S))
 
 
 NODE_DEPLOYMENT = {'rollout_workers': 2, 'robust_samples': 8, 'robust_goal_margin': 0.01}

@@ -63,7 +63,7 @@ class DriverClient:
                  timeouts: DriverTimeouts) -> None:
         self._node = node
         self._changed = changed  # guards the fields below; notified on news
-        self._timeouts = timeouts
+        self.timeouts = timeouts  # the executor replaces them between goals
         self._pose: PoseStamped | None = None
         self._pose_time = -float('inf')
         self.last_heard = -float('inf')
@@ -126,7 +126,7 @@ class DriverClient:
     def poke(self, action: PokeAction, label: str, wait: Wait) -> PlanarPose:
         """Send `action`; the object's resting pose after DONE. PokeRefused if the driver
         refuses it (other than busy), GoalEnded if it fails or is busy."""
-        t = self._timeouts
+        t = self.timeouts
         wait(lambda: (self._strike_pub.get_subscription_count() > 0
                       and self._status_sub.get_publisher_count() > 0) or None,
              time.monotonic() + t.driver_timeout_s,
@@ -167,7 +167,7 @@ class DriverClient:
     def pose_after(self, after: float, wait: Wait, published_after_ns: int = 0) -> PlanarPose:
         """The first object pose received at or after monotonic time `after` (and stamped
         at or after `published_after_ns`)."""
-        limit = self._timeouts.driver_timeout_s
+        limit = self.timeouts.driver_timeout_s
 
         def fresh() -> PoseStamped | None:
             if self._pose is None or self._pose_time < after:
@@ -182,7 +182,7 @@ class DriverClient:
 
     def _await_strike_end(self, strike: _Strike, wait: Wait) -> Status:
         """The terminal status of `strike`, within strike_timeout_s of sending it."""
-        limit = self._timeouts.strike_timeout_s
+        limit = self.timeouts.strike_timeout_s
         return wait(lambda: strike.terminal, strike.sent + limit,
                     f'the arm driver did not finish strike {strike.strike_id} within '
                     f'{limit:g} s')

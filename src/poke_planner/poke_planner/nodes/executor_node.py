@@ -53,8 +53,11 @@ Threads: callbacks only record what arrived and wake the worker thread, which ru
 at a time; every wait of the worker is bounded and woken by callbacks, so cancel and new
 goals are answered while it plans or executes. Callbacks share one ReentrantCallbackGroup
 on a MultiThreadedExecutor, which also delivers the planner's answer while the worker waits.
-Parameters: config/executor.yaml; all read once at start-up (read-only), declared by
-`poke_interfaces_py.parameters` (a number parameter also takes an integer).
+Parameters: config/executor.yaml, declared by `poke_interfaces_py.parameters` (a number
+parameter also takes an integer). The thresholds and timeouts may be set at run time through
+the standard parameter services and apply from the next goal (a goal keeps the values it
+started with); `planner_node`, `estimate_object`, `model_step` and `estimation.*` are
+read-only.
 """
 from __future__ import annotations
 
@@ -83,12 +86,14 @@ from poke_interfaces_py.health import HealthPublisher
 from poke_interfaces_py.names import (
     EXECUTOR_CANCEL_SERVICE, EXECUTOR_STATUS_TOPIC, GOAL_TOPIC, PLAN_POKE_SERVICE,
 )
-from poke_interfaces_py.parameters import declare_settings
+from poke_interfaces_py.parameters import (
+    accept_run_time_changes, current_settings, declare_settings,
+)
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.reasons import GOAL_CANCELED, GOAL_PREEMPTED
 from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
-from poke_interfaces_py.settings import SettingError, setting
+from poke_interfaces_py.settings import SettingError, setting, setting_specs
 from poke_interfaces_py.spinning import run_node
 from poke_interfaces_py.validation import ContractError, validate_pose_stamped
 from poke_planner.execution.goal_run import GoalRun
@@ -117,38 +122,40 @@ class ExecutorParameters:
 
     replan_position_m: float = setting(
         0.05, 'replan when the object ends a poke farther than this (m) from the planned pose',
-        0.001, 1.0)
+        0.001, 1.0, read_only=False)
     replan_yaw_deg: float = setting(
         10.0, 'replan when the object ends a poke turned more than this (degrees) from the '
-        'planned pose', 0.1, 180.0)
+        'planned pose', 0.1, 180.0, read_only=False)
     last_poke_margin_m: float = setting(
         0.01, "before a plan's last poke: if the object's offset from the plan, carried over "
         'to where that poke lands, leaves the landing less than this far (m) inside the goal '
-        'region, replan first (0: send it anyway)', 0.0, 1.0)
+        'region, replan first (0: send it anyway)', 0.0, 1.0, read_only=False)
     max_replans: int = setting(
-        10, 'replans allowed per goal; one more needed ends the goal FAILED', 0, 1000)
+        10, 'replans allowed per goal; one more needed ends the goal FAILED', 0, 1000,
+        read_only=False)
     goal_tolerance: float = setting(
         0.05, 'goal region radius (m): sent with every plan request and used to decide '
-        'success', 0.001, 1.0)
+        'success', 0.001, 1.0, read_only=False)
     goal_timeout_s: float = setting(
-        600.0, 'a goal not reached within this (s) ends FAILED', 1.0, 86400.0)
+        600.0, 'a goal not reached within this (s) ends FAILED', 1.0, 86400.0, read_only=False)
     planner_timeout_s: float = setting(
-        300.0, 'longest wait (s) for one plan, busy-planner retries included', 1.0, 86400.0)
+        300.0, 'longest wait (s) for one plan, busy-planner retries included', 1.0, 86400.0,
+        read_only=False)
     planner_wait_s: float = setting(
         5.0, f'longest wait (s) for the {PLAN_POKE_SERVICE} service to be available',
-        0.1, 3600.0)
+        0.1, 3600.0, read_only=False)
     planner_silence_s: float = setting(
         3.0, 'the planner counts as gone after this long (s) without its health on '
         '/diagnostics (1 Hz, also while it plans) during a request, or at once when its '
-        'service disappears', 0.1, 3600.0)
+        'service disappears', 0.1, 3600.0, read_only=False)
     driver_timeout_s: float = setting(
         5.0, 'the arm driver counts as gone after this long (s) without an object pose or a '
-        'strike status, or without an answer to a strike', 0.1, 3600.0)
+        'strike status, or without an answer to a strike', 0.1, 3600.0, read_only=False)
     strike_timeout_s: float = setting(
-        30.0, 'longest one strike may take (s) from command to DONE', 0.1, 3600.0)
+        30.0, 'longest one strike may take (s) from command to DONE', 0.1, 3600.0, read_only=False)
     rest_wait_s: float = setting(
         0.2, 'if a DONE status reports no resting pose: use the first object pose this long '
-        '(s) after DONE', 0.0, 60.0)
+        '(s) after DONE', 0.0, 60.0, read_only=False)
     planner_node: str = setting(
         'planner_node', 'name of the planner node whose scenario and object model parameters '
         'the executor reads and sets')
@@ -197,7 +204,7 @@ class ExecutorNode(Node):
         except SettingError:
             super().destroy_node()
             raise
-        self._policy = self.parameters.policy
+        accept_run_time_changes(self, setting_specs(ExecutorParameters))
         try:
             self._estimation: EstimatorSettings = declare_settings(self, EstimatorSettings,
                                                                    'estimation.')
@@ -268,17 +275,28 @@ class ExecutorNode(Node):
                 if self._stopping:
                     return
                 ticket = self._current = self._queue.popleft()
+                self._apply_parameters()
                 ticket.started = time.monotonic()
                 ticket.deadline = ticket.started + self.parameters.goal_timeout_s
             self._run_goal(ticket)
             with self._changed:
                 self._current = None
 
+    def _apply_parameters(self) -> None:
+        """The goal about to start runs with the parameters as they are now (thresholds and
+        timeouts may have been set at run time)."""
+        current: ExecutorParameters = current_settings(self, ExecutorParameters)
+        if current != self.parameters:
+            self.get_logger().info(f'parameters for the next goal: {current}')
+        self.parameters = current
+        self._driver.timeouts = current.driver_timeouts
+        self._planner.silence_s = current.planner_silence_s
+
     def _run_goal(self, ticket: _Ticket) -> None:
         """Take one goal from its message to a terminal status."""
         p = self.parameters
         position = ticket.msg.pose.position
-        run = GoalRun(GoalRegion((position.x, position.y), p.goal_tolerance), self._policy,
+        run = GoalRun(GoalRegion((position.x, position.y), p.goal_tolerance), p.policy,
                       time.monotonic())
         wait = functools.partial(self._wait, ticket)
         try:

@@ -69,7 +69,7 @@ class PlannerClient:
                  planner_node: str, silence_s: float) -> None:
         self._node = node
         self._planner_node = planner_node
-        self._silence_s = silence_s
+        self.silence_s = silence_s  # the executor replaces it between goals
         self._heard: float | None = None  # last health of the planner on /diagnostics
         self._idle_since: float | None = None  # since when its health says idle
         self._parameters = AsyncParameterClient(node, planner_node, callback_group=group)
@@ -224,10 +224,10 @@ class PlannerClient:
                             f'gone: {PLAN_POKE_SERVICE} disappeared during the request',
                             FailureCause.PLANNER)
         if self._heard is not None and \
-                time.monotonic() - max(self._heard, asked) > self._silence_s:
+                time.monotonic() - max(self._heard, asked) > self.silence_s:
             raise GoalEnded(ExecutorState.FAILED, f'the planner ({self._planner_node}) is '
                             f'gone: no health from it on {DIAGNOSTICS_TOPIC} for '
-                            f'{self._silence_s:g} s during the request', FailureCause.PLANNER)
+                            f'{self.silence_s:g} s during the request', FailureCause.PLANNER)
 
     def _lost(self, sent: float) -> bool | None:
         """True if the planner's health has said idle for LOST_AFTER_S since a request sent

@@ -37,13 +37,18 @@ being planned is refused at once with INVALID_REQUEST 'planner is busy with anot
 budget; the caller decides whether to retry.
 
 Repeatability: every request is solved with exactly the `seed` parameter, so the same
-request to the same node gives the same plan; start the node with another seed for another.
+request to the same node gives the same plan; set another seed (at start-up or at run time)
+for another.
 
 Parameters (config/planner.yaml documents each): `scenario`, `planner` (a name of the
 planning registry) and every `PlannerSettings` field under its own name, declared with
 their ranges by `poke_interfaces_py.parameters` (a number parameter also takes an integer).
-They are read once at start-up and are read-only; a bad value is logged as an error naming
-it and `main` returns 1. Four more describe the object the planner plans for and may be set
+A bad value at start-up is logged as an error naming it and `main` returns 1. What a user
+changes while the stack runs may be set through the standard parameter services and applies
+from the next request: `time_budget_s`, `max_nodes`, `seed` (the search's; PokeRRT*'s data
+set keeps the start-up seed), `goal_bias` and `star_goal_bias`; a value of the wrong type or
+out of range is refused with the reason. The others shape the models built at start-up and
+are read-only (their descriptions say so). Four more describe the object the planner plans for and may be set
 at run time through the standard parameter services (SPEC §5): `object_friction` and
 `object_mass`, by default the scenario's nominal values, and their spreads
 `object_friction_std` and `object_mass_std` (15 % of them), from which `robust_samples`
@@ -72,7 +77,6 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor
@@ -93,7 +97,9 @@ from poke_interfaces_py.names import (
     PLANNER_IDLE, PLANNER_PATH_TOPIC, PLANNER_PLANNING, PLANNER_POKE_SEQUENCE_TOPIC,
     PLANNER_STATUS_TOPIC, WORLD_FRAME,
 )
-from poke_interfaces_py.parameters import declare_parameters, declare_settings
+from poke_interfaces_py.parameters import (
+    accept_run_time_changes, current_settings, declare_parameters, declare_settings,
+)
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.reasons import PLANNER_BUSY, PLANNER_NO_POSE, PLANNING_CANCELED
 from poke_interfaces_py.scenario import GoalRegion, Scenario
@@ -142,17 +148,15 @@ def parameter_defaults() -> dict[str, object]:
 
 OBJECT_DYNAMICS = (
     SettingSpec('object_friction', 1.0, "friction of the object the planner plans for (the "
-                "scenario's nominal one unless set; settable at run time)", 0.01, 5.0,
-                read_only=False),
+                "scenario's nominal one unless set)", 0.01, 5.0, read_only=False),
     SettingSpec('object_mass', 1.0, "mass (kg) of the object the planner plans for (the "
-                "scenario's nominal one unless set; settable at run time)", 0.001, 100.0,
-                read_only=False),
+                "scenario's nominal one unless set)", 0.001, 100.0, read_only=False),
     SettingSpec('object_friction_std', 1.0, 'standard deviation of object_friction, from which '
-                'robust_samples draws objects (by default 15 % of the nominal friction; '
-                'settable at run time)', 0.0, 5.0, read_only=False),
+                'robust_samples draws objects (by default 15 % of the nominal friction)',
+                0.0, 5.0, read_only=False),
     SettingSpec('object_mass_std', 1.0, 'standard deviation (kg) of object_mass, from which '
-                'robust_samples draws objects (by default 15 % of the nominal mass; settable '
-                'at run time)', 0.0, 100.0, read_only=False),
+                'robust_samples draws objects (by default 15 % of the nominal mass)',
+                0.0, 100.0, read_only=False),
 )
 """The run-time parameters; their defaults come from the scenario."""
 
@@ -258,7 +262,9 @@ class PlannerNode(Node):
         self._object_specs = {spec.name: dataclasses.replace(spec, default=nominal[spec.name])
                               for spec in OBJECT_DYNAMICS}
         dynamics = declare_parameters(self, self._object_specs.values())
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        accept_run_time_changes(self, [*setting_specs(PlannerSettings),
+                                       *self._object_specs.values()])
+        self._startup_seed = settings.seed
         scenario = scenario.with_object_dynamics(dynamics['object_friction'],
                                                  dynamics['object_mass'])
         return make_planner(own.planner, scenario, SimPropagator, settings)
@@ -276,19 +282,6 @@ class PlannerNode(Node):
 
     def _on_object_pose(self, msg: PoseStamped) -> None:
         self._latest_pose = msg  # validated when a request uses it
-
-    def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
-        """Accept a run-time object model within its range (the read-only parameters are
-        refused by rclpy before this is asked)."""
-        for parameter in parameters:
-            spec = self._object_specs.get(parameter.name)
-            if spec is None:
-                continue
-            try:
-                spec.check(parameter.value)
-            except SettingError as exc:
-                return SetParametersResult(successful=False, reason=str(exc))
-        return SetParametersResult(successful=True)
 
     def _on_cancel(self, request: Trigger.Request,
                    response: Trigger.Response) -> Trigger.Response:
@@ -334,6 +327,7 @@ class PlannerNode(Node):
     def _plan(self, request: GetPlan.Request) -> tuple[PlanningResult, PlanningProblem | None]:
         """The planner's result for a request, or its rejection (then without a problem)."""
         started = time.monotonic()
+        self._apply_run_time_settings()
         self._apply_object_dynamics()
         try:
             problem = self._problem(request)
@@ -345,7 +339,20 @@ class PlannerNode(Node):
             f'planning from ({start.x:.3f}, {start.y:.3f}, yaw {start.yaw:.2f}) to '
             f'({gx:.3f}, {gy:.3f}) ± {problem.goal.tolerance:.3f} m')
         termination = _StoppableTermination(self.settings, self._stop, self._cancel)
-        return self.planner.solve(problem, termination), problem
+        return self.planner.solve(problem, termination, self.settings.seed), problem
+
+    def _apply_run_time_settings(self) -> None:
+        """Plan with the settings as they are now (time budget, node cap, seed, goal bias may
+        have been set at run time); the planner's models keep the seed the node started with,
+        so that a data set drawn once stays the one every later request uses."""
+        current: PlannerSettings = current_settings(self, PlannerSettings)
+        if current != self.settings:
+            changed = ', '.join(f'{f.name} {getattr(current, f.name)}'
+                                for f in dataclasses.fields(current)
+                                if getattr(current, f.name) != getattr(self.settings, f.name))
+            self.get_logger().info(f'planning with {changed} from now on')
+        self.settings = current
+        self.planner.settings = dataclasses.replace(current, seed=self._startup_seed)
 
     def _apply_object_dynamics(self) -> None:
         """Plan with the latest object model parameters (set at run time)."""

@@ -15,7 +15,7 @@ class PlannerSettings:
         0.3,
         'probability that q_rand is the goal instead of a uniform sample of the table within '
         'robot 1\'s reach, in [0, 1]',
-        0.0, 1.0)
+        0.0, 1.0, read_only=False)
     cone_half_angle_deg: float = setting(
         35.0,
         'half angle of the cone behind the object, seen from q_rand, in which contact points are '
@@ -55,16 +55,17 @@ class PlannerSettings:
     time_budget_s: float = setting(
         240.0,
         'wall-clock planning budget per request (s); TIMEOUT when it runs out',
-        0.01, 86400.0)
+        0.01, 86400.0, read_only=False)
     max_nodes: int = setting(
         5000,
         'node limit of the planning graph per request; NO_PLAN when it is reached',
-        1, 10_000_000)
+        1, 10_000_000, read_only=False)
     seed: int = setting(
         0,
         'seed of the random generator; every request uses it, so the same request gives the same '
-        'plan',
-        0, 2**31 - 1)
+        'plan (set at run time, it seeds the search; PokeRRT*\'s poke data set keeps the seed '
+        'the node started with)',
+        0, 2**31 - 1, read_only=False)
     yaw_weight: float = setting(
         0.2,
         'weight of the yaw difference in the SE(2) distance sqrt(dx^2 + dy^2 + (w dyaw)^2) '
@@ -139,7 +140,7 @@ class PlannerSettings:
         0.5,
         'PokeRRT* only: probability that q_rand is the goal, in [0, 1]; its goal samples run '
         'the informed best-first expansion',
-        0.0, 1.0)
+        0.0, 1.0, read_only=False)
     refine_time_s: float = setting(
         2.0,
         'PokeRRT* only: longest time spent after the first solution looking for fewer pokes '
