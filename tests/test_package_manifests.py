@@ -55,7 +55,8 @@ def manifest(package: str) -> dict[str, set[str]]:
 
 
 def code_files(package: str) -> list[Path]:
-    return sorted((SRC / package / package).rglob('*.py'))
+    """The package's modules and its launch files."""
+    return sorted([*(SRC / package / package).rglob('*.py'), *(SRC / package).glob('launch/*.py')])
 
 
 def modules_of_tests(package: str) -> list[Path]:

@@ -67,14 +67,19 @@ Overrides = dict[str, dict[str, object]]
 
 def stack_nodes(scenario: Scenario, real_time_factor: float,
                 disturbance_seed: int | None = None,
-                bag_dir: Path | None = None, overrides: Overrides | None = None) -> list[NodeSpec]:
+                bag_dir: Path | None = None, overrides: Overrides | None = None, *,
+                use_sim_time: bool = False) -> list[NodeSpec]:
     """The nodes of one stack in start order: the recorder (if `bag_dir`) first.
 
     Sim bridge and planner load the scenario's own file; the executor tests success against
     the scenario's goal tolerance. `disturbance_seed` not None enables the sim bridge's
-    disturbance with that seed; `overrides` adds or replaces parameters of any node.
+    disturbance with that seed; `use_sim_time` makes the nodes other than the sim bridge
+    follow its /clock; `overrides` adds or replaces parameters of any node.
+    This is the one list of the stack's nodes: `running_stack` and poke_stack.launch.py
+    start what it returns.
     """
     overrides = overrides or {}
+    clock = {'use_sim_time': True} if use_sim_time else {}
     sim_parameters: dict[str, object] = {'scenario': scenario.source,
                                          'real_time_factor': float(real_time_factor)}
     if disturbance_seed is not None:
@@ -84,13 +89,14 @@ def stack_nodes(scenario: Scenario, real_time_factor: float,
                  [str(params_file('poke_sim_bridge', 'sim_bridge'))],
                  {**sim_parameters, **overrides.get(SIM_BRIDGE, {})}),
         NodeSpec('poke_planner', PLANNER, [str(params_file('poke_planner', 'planner'))],
-                 {'scenario': scenario.source, **overrides.get(PLANNER, {})}),
+                 {'scenario': scenario.source, **clock, **overrides.get(PLANNER, {})}),
         NodeSpec('poke_planner', EXECUTOR, [str(params_file('poke_planner', 'executor'))],
-                 {'goal_tolerance': float(scenario.goal.tolerance),
+                 {'goal_tolerance': float(scenario.goal.tolerance), **clock,
                   **overrides.get(EXECUTOR, {})}),
     ]
     if bag_dir is not None:
-        nodes.insert(0, NodeSpec('poke_planner', RECORDER, parameters={'output': str(bag_dir)}))
+        nodes.insert(0, NodeSpec('poke_planner', RECORDER,
+                                 parameters={'output': str(bag_dir), **clock}))
     return nodes
 
 
