@@ -26,6 +26,7 @@
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>rcl_interfaces</test_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>
