@@ -21,9 +21,11 @@ from poke_interfaces_py.conversions import (
     diagnostic_to_status, float_value, int_value, path_to_poses, poke_sequence_to_actions,
     pose_stamped_to_planar_pose, stamp_to_ns,
 )
-from poke_interfaces_py.domain import ExecutorState, FailureCause, PlanarPose, Status, StrikeState
+from poke_interfaces_py.domain import (
+    ExecutorState, FailureCause, Level, PlanarPose, Status, StrikeState,
+)
 from poke_interfaces_py.names import (
-    EXECUTOR_STATUS_KEYS, EXECUTOR_STATUS_TOPIC, GOAL_TOPIC, OBJECT_POSE_TOPIC,
+    EXECUTOR_STATUS_KEYS, EXECUTOR_STATUS_TOPIC, GOAL_TOPIC, OBJECT_POSE_TOPIC, PLANNER_IDLE,
     PLANNER_PATH_TOPIC, PLANNER_POKE_SEQUENCE_TOPIC,
 )
 from poke_interfaces_py.reasons import GOAL_CANCELED as CANCELED_REASON
@@ -31,7 +33,7 @@ from poke_interfaces_py.reasons import GOAL_PREEMPTED as PREEMPTED_REASON
 from poke_planner.execution.object_estimate import EstimatorSettings
 from poke_planner.nodes.executor_node import ExecutorParameters
 from poke_planner.recording.bag_writer import TYPESTORE
-from poke_planner.tools.launcher import NodeSpec, Stack, wait_for
+from poke_planner.tools.launcher import EXECUTOR, PLANNER, NodeSpec, Stack, wait_for
 
 pytestmark = pytest.mark.stack
 
@@ -43,6 +45,7 @@ RUN_TIMEOUT_S = 90.0
 PLANNING_TIMEOUT_S = 30.0
 DRIVER_TIMEOUT_S = 3.0
 """The executor's driver_timeout_s in the test stacks (conftest.node_specs)."""
+TOPIC_TIMEOUT_S = 5.0
 
 
 def in_goal_region(harness, pose: PlanarPose, tolerance: float) -> bool:
@@ -77,6 +80,14 @@ def test_the_object_reaches_the_goal_in_s1(stack):
     assert float_value(status, 'goal_distance_m') <= stack.scenario.goal.tolerance
     states = [s.message for s in stack.statuses]
     assert states.index('PLANNING') < states.index('EXECUTING') < states.index('SUCCEEDED')
+    # /diagnostics (what rqt_runtime_monitor shows) repeats the statuses' key values.
+    assert stack.spin_until(lambda: any(
+        h.message == 'succeeded' for h in stack.health_of(EXECUTOR)), TOPIC_TIMEOUT_S)
+    executor = [h for h in stack.health_of(EXECUTOR) if h.message == 'succeeded'][-1]
+    assert executor.level is Level.OK
+    assert executor.values['pokes_executed'] == status.values['pokes_executed']
+    planner = stack.health_of(PLANNER)[-1]
+    assert (planner.message, planner.values['last_result']) == (PLANNER_IDLE, 'SUCCESS')
 
 
 @pytest.mark.parametrize('goal, expected', [

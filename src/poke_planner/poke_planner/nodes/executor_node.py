@@ -116,6 +116,12 @@ WAKE_PERIOD_S = 0.1
 """Longest a wait of the worker goes without checking its deadlines and the driver."""
 
 
+HEALTH_KEYS = ('pokes_executed', 'replans', 'planning_time_s', 'execution_time_s',
+               'position_error_m', 'goal_distance_m', 'failure', 'friction_estimate',
+               'mass_estimate')
+"""The status values the node's health on /diagnostics repeats (`failure` once FAILED)."""
+
+
 @dataclass(frozen=True)
 class ExecutorParameters:
     """The node's parameters: defaults, descriptions and ranges (config/executor.yaml)."""
@@ -404,8 +410,11 @@ class ExecutorNode(Node):
 
     def _publish(self, report: ExecutionReport) -> None:
         self._status_pub.publish(status_to_diagnostic(executor_status(**asdict(report))))
-        self._health.update(Level.OK, report.state.value.lower(), pokes=report.pokes_executed,
-                            replans=report.replans)
+        # The goal's state and the status's key numbers; a failed goal is a warning (REP 107:
+        # the node works, but its last task did not).
+        level = Level.WARN if report.state is ExecutorState.FAILED else Level.OK
+        self._health.update(level, report.state.value.lower(), **{
+            key: getattr(report, key) for key in HEALTH_KEYS if getattr(report, key) != ''})
 
 
 def main(args: list[str] | None = None) -> int:

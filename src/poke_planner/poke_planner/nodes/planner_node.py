@@ -210,6 +210,7 @@ class PlannerNode(Node):
         self._stop = threading.Event()
         self._cancel = threading.Event()  # set by /poke_planner/cancel while busy
         self._latest_pose: PoseStamped | None = None
+        self._last_answer: dict[str, object] = {}  # key values of the last status, for health
 
         group = ReentrantCallbackGroup()
         self._health = HealthPublisher(self, group)
@@ -320,7 +321,8 @@ class PlannerNode(Node):
         finally:
             self._cancel.clear()  # a cancel is for the request it arrived during
             self._busy.release()
-            self._health.update(Level.OK, PLANNER_IDLE, planner=self.planner.name)
+            self._health.update(Level.OK, PLANNER_IDLE, planner=self.planner.name,
+                                **self._last_answer)
 
     # --- request and answer ---------------------------------------------------------------
 
@@ -413,6 +415,9 @@ class PlannerNode(Node):
                                 unmovable=result.unmovable,
                                 **{k: v for k, v in flags.items() if k != 'busy'})
         self._status_pub.publish(status_to_diagnostic(status))
+        if not flags.get('busy', False):
+            self._last_answer = {f'last_{key}': status.values[key] for key in
+                                 ('result', 'planning_time_s', 'num_pokes', 'request_id')}
         summary = f'{result.status.value} in {stats.planning_time_s:.2f} s: {result.reason}'
         if result.succeeded:
             self.get_logger().info(summary)
