@@ -37,11 +37,13 @@ def node_specs(scenario: str, sim: dict[str, Any], planner: dict[str, Any],
     timeout (so a dead sim bridge is noticed quickly).
     """
     return {
-        SIM_BRIDGE: NodeSpec('poke_sim_bridge', SIM_BRIDGE, [str(params_file('poke_sim_bridge', 'sim_bridge'))],
+        SIM_BRIDGE: NodeSpec('poke_sim_bridge', SIM_BRIDGE,
+                             [str(params_file('poke_sim_bridge', 'sim_bridge'))],
                              {'scenario': scenario, 'real_time_factor': 0.0, **sim}),
         PLANNER: NodeSpec('poke_planner', PLANNER, [str(params_file('poke_planner', 'planner'))],
                           {'scenario': scenario, 'time_budget_s': 60.0, **planner}),
-        EXECUTOR: NodeSpec('poke_planner', EXECUTOR, [str(params_file('poke_planner', 'executor'))],
+        EXECUTOR: NodeSpec('poke_planner', EXECUTOR,
+                           [str(params_file('poke_planner', 'executor'))],
                            {'driver_timeout_s': 3.0, **executor}),
     }
 
@@ -83,7 +85,7 @@ def start_test_stack(log_dir: Path, scenario: str = 's1', sim: dict[str, Any] | 
 @pytest.fixture(scope='session', autouse=True)
 def ros_environment(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
     """Localhost discovery for the client (read by the rmw when a context starts) and a
-    PokeRRT* cache inside the test run, set before any stack or context exists."""
+    informed PokeRRT cache inside the test run, set before any stack or context exists."""
     patch = pytest.MonkeyPatch()
     patch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     patch.setenv('POKERRT_CACHE_DIR', str(tmp_path_factory.mktemp('pokerrt-cache')))

@@ -36,7 +36,7 @@ from test_stack import PLANNING_TIMEOUT_S, RUN_TIMEOUT_S, assert_succeeded, run_
 pytestmark = pytest.mark.stack
 
 FAR_GOAL = (1.1, 0.2)
-"""Within the table but beyond what PokeRRT* reaches from s1's start: planning runs on."""
+"""Within the table but beyond what informed PokeRRT reaches from s1's start: planning runs on."""
 PLANNER_SILENCE_S = 3.0  # the executor's planner_silence_s (config/executor.yaml)
 
 

@@ -80,11 +80,12 @@ def test_the_planner_parameter_offers_the_registrys_planners(context):
     try:
         assert node.planner.name == 'pokerrt'
         description = node.describe_parameter('planner').description
-        assert 'pokerrt' in description and 'pokerrt_star' in description
+        assert all(name in description
+                   for name in ('pokerrt', 'pokerrt_star', 'informed_pokerrt'))
     finally:
         node.destroy_node()
-    with pytest.raises(SettingError, match="unknown planner 'rrt'; choose one of pokerrt, "
-                                           'pokerrt_star'):
+    with pytest.raises(SettingError, match="unknown planner 'rrt'; choose one of "
+                                           'informed_pokerrt, pokerrt, pokerrt_star'):
         build(PlannerNode, context, planner='rrt')
 
 

@@ -3,7 +3,7 @@
 <package format="3">
   <name>poke_planner</name>
   <version>0.1.0</version>
-  <description>ROS-free PokeRRT / PokeRRT* planning library with benchmark, planner_node serving plan_poke, and executor_node with closed-loop replanning.</description>
+  <description>ROS-free PokeRRT / PokeRRT* / informed PokeRRT planning library with benchmark, planner_node serving plan_poke, and executor_node with closed-loop replanning.</description>
   <maintainer email="pokerrt@example.com">PokeRRT stack maintainers</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>poke_interfaces_py</exec_depend>

@@ -63,7 +63,7 @@ executor_node:
     # (friction_estimate, mass_estimate, *_std). false: the planner keeps the nominal object.
     estimate_object: true
     # The planner gets the estimate rounded to multiples of this fraction of nominal (5 %):
-    # PokeRRT* builds a data set and goal maps per object (2-3 s; the data set is cached), so
+    # informed PokeRRT builds a data set and goal maps per object (2-3 s; the data set is cached), so
     # a lattice of values is reused from replan to replan and goal to goal instead of rebuilt
     # for every change of the estimate.
     model_step: 0.05

@@ -14,14 +14,16 @@ planner_node:
     # directory or $POKE_CONFIG_DIR) or a path to a scenario file. s1 has no obstacles: the
     # quickest scenario to try the stack with.
     scenario: s1
-    # 'pokerrt_star' or 'pokerrt'. PokeRRT* (the default) searches informed by a poke model: it
-    # finds plans with fewer pokes in every scenario and is much faster where PokeRRT is slow
-    # (S5, S6); in S1-S4 both answer in under 2 s (README, Benchmarks). PokeRRT is the paper's
-    # planner. On its first request PokeRRT* simulates a random-poke data set and
-    # tabulates the arm's strike speeds (a few seconds, cached in $POKERRT_CACHE_DIR), and for
-    # each new goal it builds a distance field and a pokes-to-go map (one to two seconds, kept
-    # while the goal stays the same, as it does while the executor replans).
-    planner: pokerrt_star
+    # 'informed_pokerrt', 'pokerrt_star' or 'pokerrt'. Informed PokeRRT (the default)
+    # searches informed by a poke model: it finds plans with fewer pokes in every scenario and
+    # is much faster where PokeRRT is slow (S5, S6); in S1-S4 both answer in under 2 s
+    # (README, Benchmarks). PokeRRT is the paper's planner and pokerrt_star the journal's
+    # PokeRRT* (choose-parent and rewiring by poke count). On its first request informed
+    # PokeRRT simulates a random-poke data set and tabulates the arm's strike speeds (a few
+    # seconds, cached in $POKERRT_CACHE_DIR), and for each new goal it builds a distance field
+    # and a pokes-to-go map (one to two seconds, kept while the goal stays the same, as it
+    # does while the executor replans).
+    planner: informed_pokerrt
 
     # --- sampling (SPEC §6 step 1) --------------------------------------------------------
     # Probability [0, 1] that q_rand is the goal rather than a uniform sample of the workspace:
@@ -45,8 +47,8 @@ planner_node:
     max_extension_failures: 8
     # Processes that simulate each iteration's candidate pokes (each holds its own PyBullet
     # world; results come back in order, so plans are the same as with 1). 2 uses both cores
-    # while one plan runs: 1.1-1.7x faster PokeRRT* planning in S1-S6 (make bench-rollouts);
-    # with it, make bench-planner (one trial at a time) gave PokeRRT* medians of 0.31-0.69 s
+    # while one plan runs: 1.1-1.7x faster informed PokeRRT planning in S1-S6 (make bench-rollouts);
+    # with it, make bench-planner (one trial at a time) gave informed PokeRRT medians of 0.31-0.69 s
     # in S1-S6 and 1.25 s on 50 generated scenes. A departure from PlannerSettings' defaults:
     # the library's default is 1 (simulate in the caller's process, no worker start-up),
     # right where something else needs the second core, as in the tests and the
@@ -134,7 +136,7 @@ planner_node:
     # the prior's +-30 % no last poke into S6's goal, beyond the reach, would pass.
     robust_learnt_spread: 0.05
 
-    # --- PokeRRT* only ---------------------------------------------------------------------
+    # --- pokerrt_star and informed_pokerrt -----------------------------------------------------
     # Random pokes simulated for the displacement data set (rewiring radius and delta-q
     # proposals), each struck across robot 1's reach on an empty table so that every speed of
     # the range is feasible. 300: about 240 usable pokes (the rest are too close to a corner
@@ -147,17 +149,28 @@ planner_node:
     # planning (the maps grow with the set); S6 slower, 2.3 s instead of 1.2 s median.
     # The mean displacement r (rewiring, nearest) stays that of the random pokes.
     fastest_pokes: 60
+
+    # --- pokerrt_star only ----------------------------------------------------------------------
+    # A re-simulated data-set poke replaces a node's incoming edge (choose-parent, rewiring)
+    # only if it lands within this SE(2) distance (m, yaw weighted by yaw_weight) of the node.
+    # 0.02: within the tracker's noise and far inside the executor's 5 cm replanning threshold.
+    reconnect_tolerance: 0.02
+    # Neighbours within r re-simulated per new node, for choose-parent (fewest pokes first)
+    # and again for rewiring (most pokes first): each costs one simulated poke.
+    reconnect_candidates: 4
+
+    # --- informed_pokerrt only ------------------------------------------------------------------
     # Data-set predictions re-simulated per extension: those landing closest to q_rand, or
     # for the goal sample those with the fewest predicted pokes to go. 12: a few well-aimed
     # proposals cost less than the cone-filtered candidates they replace. Against 8 in
     # make bench-planner (20 trials): S3 4.95 pokes instead of 5.05, other scenarios within
     # 0.05 pokes, for 0.1-1.0 s more median planning.
     delta_q_proposals: 12
-    # PokeRRT*'s goal bias. Its goal samples run the informed best-first expansion (the data
+    # informed PokeRRT's goal bias. Its goal samples run the informed best-first expansion (the data
     # set's predictions, the strike speed map and the pokes-to-go map pick what to simulate),
     # its main engine; uniform samples only keep it exploring. 0.5: in S5 (10 trials each) a
     # median of 3.5 s against 5.9 s at 0.3, with 5.0 against 5.1 pokes.
-    star_goal_bias: 0.5
+    informed_goal_bias: 0.5
     # Longest time (s) spent after the first solution looking for plans with fewer pokes. The
     # refinement stops sooner once the plan has no more pokes than the pokes-to-go map
     # predicts from the start (OMPL's cost threshold, in pokes), and after
@@ -170,9 +183,9 @@ planner_node:
     # refinement after a 3.8 s search), so a plan found in 0.3 s is returned 0.15 s later,
     # not 2 s later.
     refine_time_fraction: 0.5
-    # PokeRRT*'s goal bias while refining. 0.9: the refinement is a search for shorter ways
+    # informed PokeRRT's goal bias while refining. 0.9: the refinement is a search for shorter ways
     # to the goal, which the best-first goal expansion finds; in S6 (20 trials, 3 s of
-    # refinement) 5.05 pokes against 5.20 at star_goal_bias's 0.5.
+    # refinement) 5.05 pokes against 5.20 at informed_goal_bias's 0.5.
     refine_goal_bias: 0.9
     # Rewiring radius as a fraction of the mean random-poke displacement: of two nodes that
     # close the one needing more pokes is pruned. 0.2 (about 2 cm): against 0.25 in S6
@@ -185,7 +198,7 @@ planner_node:
     # Weight (m/rad) of the yaw difference, taken modulo a half turn (a box turned by pi is
     # the same box), in the rewiring distance; 0 prunes by position alone. Measured back to
     # back (make bench-planner, 20 trials per S-cell, random:50 seed 0, 60 s, 2 rollout
-    # workers): at 0.1 (a 2 cm radius then spans about 11 degrees) PokeRRT* crossed the
+    # workers): at 0.1 (a 2 cm radius then spans about 11 degrees) informed PokeRRT crossed the
     # dividers of random0-030 and 045, which it never crossed at 0, but lost 013 and 018
     # (44/50 either way, median 1.29 s against 1.25 s), and S6 went from 0.69 s and 4.05
     # pokes to 0.97 s and 5.00 pokes. No gain on the tables nobody tuned for: 0 stays.

@@ -1,6 +1,6 @@
 """The PokeRRT stack for `ros2 launch poke_planner poke_stack.launch.py`.
 
-    ros2 launch poke_planner poke_stack.launch.py scenario:=s3 planner:=pokerrt_star \
+    ros2 launch poke_planner poke_stack.launch.py scenario:=s3 planner:=informed_pokerrt \
         record:=true bag:=runs/my-run-s3/bag use_sim_time:=true
 
 Starts sim_bridge_node, planner_node, executor_node and, with `record:=true`, recorder_node,
@@ -30,7 +30,7 @@ from poke_planner.tools.stack_session import stack_nodes
 
 ARGUMENTS = {
     'scenario': ('s3', "scenario: 's1'..'s6' or a scenario file path"),
-    'planner': ('pokerrt_star', "planner_node's planner: 'pokerrt_star' or 'pokerrt'"),
+    'planner': ('informed_pokerrt', "planner_node's planner: 'informed_pokerrt' or 'pokerrt'"),
     'record': ('false', 'true: record the run with recorder_node into `bag`'),
     'bag': ('', 'bag directory for record:=true (default bags/<date>-<scenario>/bag)'),
     'use_sim_time': ('true', 'the nodes follow the sim bridge\'s /clock'),

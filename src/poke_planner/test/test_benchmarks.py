@@ -75,7 +75,7 @@ def test_models_are_built_before_the_first_trial_and_timed_apart(tmp_path, monke
     monkeypatch.setenv('POKERRT_CACHE_DIR', str(tmp_path / 'cache'))
     path = tmp_path / 'planner.csv'
     assert planner_benchmark.main([
-        '--planners', 'pokerrt_star', '--scenarios', 's1', '--trials', '2', '--workers', '1',
+        '--planners', 'informed_pokerrt', '--scenarios', 's1', '--trials', '2', '--workers', '1',
         '--budget', '30', '--setting', 'dataset_size=20', '--setting', 'fastest_pokes=5',
         '--setting', 'rollout_workers=2', '--csv', str(path)]) == 0
     with path.open() as handle:

@@ -50,7 +50,7 @@ STARTUP_TIMEOUT_S = 30.0
 CALL_TIMEOUT_S = TIME_BUDGET_S + 15.0
 TOPIC_TIMEOUT_S = 10.0
 SLOW_TOLERANCE = 0.04
-"""A tighter goal region: s1 then takes 3 s (PokeRRT*) to 12 s (PokeRRT) to plan with seed 0,
+"""A tighter goal region: s1 then takes 3 s (informed PokeRRT) to 12 s (PokeRRT) to plan with seed 0,
 long enough to be busy."""
 
 
@@ -130,7 +130,7 @@ def running_planner(log_dir: Path, **parameters: Any) -> Iterator[PlannerHarness
         harness.close()
 
 
-@pytest.fixture(scope='module', params=['pokerrt', 'pokerrt_star'])
+@pytest.fixture(scope='module', params=['pokerrt', 'informed_pokerrt'])
 def planner(request: pytest.FixtureRequest,
             tmp_path_factory: pytest.TempPathFactory) -> Iterator[PlannerHarness]:
     """planner_node with each planner in turn: both serve the same contract."""

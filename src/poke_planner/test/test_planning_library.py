@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from poke_interfaces_py.domain import PlanarPose, PlanResult
-from poke_interfaces_py.geometry import distance, make_poke
+from poke_interfaces_py.geometry import carry_pose, distance, make_poke
 from poke_interfaces_py.scenario_loader import load_scenario
-from poke_planner.planning.actions import candidate_contacts, in_cone, sample_speeds
 from poke_planner.planning import make_planner
-from poke_planner.planning.pokerrt_star import PokeRRTStar
+from poke_planner.planning.actions import candidate_contacts, in_cone, sample_speeds
+from poke_planner.planning.informed_pokerrt import InformedPokeRRT
 from poke_planner.planning.problem import PlanningProblem, Termination
 from poke_planner.planning.sampling import ConfigurationSampler
 from poke_planner.planning.settings import PlannerSettings
@@ -118,6 +118,25 @@ def test_path_extraction_picks_the_goal_node_with_fewest_pokes():
     assert tree.path_to(shortcut) == [0, 1, shortcut]
 
 
+def test_a_reconnected_node_takes_its_subtree_along_with_fewer_pokes():
+    # root -> a -> b -> c, and d hangs from the root: b is re-parented to d, one poke less.
+    tree = PokeTree(PlanarPose(0.5, 0.0, 0.0), yaw_weight=0.2)
+    poke = make_poke((0.455, 0.0), (-1.0, 0.0), 0.5, 0.03, 0.025)
+    a = tree.add(PlanarPose(0.60, 0.00, 0.0), 0, poke)
+    b = tree.add(PlanarPose(0.70, 0.00, 0.1), a, poke)
+    c = tree.add(PlanarPose(0.80, 0.05, 0.2), b, poke)
+    d = tree.add(PlanarPose(0.65, 0.02, 0.0), 0, poke)
+    moved = PlanarPose(0.71, 0.01, 0.12)
+    tree.reconnect(b, d, poke, moved)
+    assert tree.nodes[b].parent == d and tree.nodes[b].pose == moved
+    assert [tree.nodes[i].pokes for i in (b, c)] == [2, 3] == list(tree.poke_counts()[[b, c]])
+    # c keeps its place relative to b, and its poke moves rigidly with b.
+    expected = carry_pose(PlanarPose(0.80, 0.05, 0.2), PlanarPose(0.70, 0.00, 0.1), moved)
+    assert distance(tree.nodes[c].pose, expected, 1.0) < 1e-12
+    assert tree.nodes[c].action.contact_point != poke.contact_point
+    assert tree.path_to(c) == [0, d, b, c]
+
+
 def test_rewiring_prunes_a_pose_with_more_pokes_only_if_it_is_also_close_in_yaw():
     # Three poses 1 cm from a new node that needs fewer pokes: one turned by 90 degrees, one
     # by 180 (the same box), one by 2 degrees. A 2 cm radius with 0.1 m/rad of yaw.
@@ -127,7 +146,7 @@ def test_rewiring_prunes_a_pose_with_more_pokes_only_if_it_is_also_close_in_yaw(
         turned = [tree.add(PlanarPose(0.31, 0.0, yaw), chain, None)
                   for yaw in (math.pi / 2, math.pi, math.radians(2))]
         new = tree.add(PlanarPose(0.3, 0.0, 0.0), 0, None)
-        assert PokeRRTStar.rewire(tree, new, radius=0.02, yaw_weight=yaw_weight)
+        assert InformedPokeRRT.rewire(tree, new, radius=0.02, yaw_weight=yaw_weight)
         assert list(~tree.active[turned]) == pruned, yaw_weight
         assert tree.active[new]
 
@@ -192,9 +211,9 @@ def test_invalid_goals_are_refused_with_a_reason(scenario_name, goal_position, r
     assert reason in result.reason
 
 
-def test_pokerrt_star_never_returns_more_pokes_than_its_pokerrt_tree():
+def test_informed_pokerrt_never_returns_more_pokes_than_its_pokerrt_tree():
     scenario = load_scenario('s1')
-    planner = make_planner('pokerrt_star', scenario, SimPropagator,
+    planner = make_planner('informed_pokerrt', scenario, SimPropagator,
                            PlannerSettings(refine_time_s=1.0))
     try:
         for seed in range(3):
@@ -206,9 +225,9 @@ def test_pokerrt_star_never_returns_more_pokes_than_its_pokerrt_tree():
         planner.close()
 
 
-def test_pokerrt_star_stops_refining_once_its_plan_has_the_predicted_pokes():
+def test_informed_pokerrt_stops_refining_once_its_plan_has_the_predicted_pokes():
     scenario = load_scenario('s1')
-    planner = make_planner('pokerrt_star', scenario, SimPropagator,
+    planner = make_planner('informed_pokerrt', scenario, SimPropagator,
                            PlannerSettings(refine_time_s=120.0))
     try:
         problem = PlanningProblem.from_scenario(scenario)
@@ -223,14 +242,14 @@ def test_pokerrt_star_stops_refining_once_its_plan_has_the_predicted_pokes():
     assert result.stats.planning_time_s < 60.0  # it did not refine for its whole 120 s
 
 
-def test_pokerrt_star_starts_over_once_when_its_node_limit_fills_without_a_plan():
+def test_informed_pokerrt_starts_over_once_when_its_node_limit_fills_without_a_plan():
     # S1 takes about 40 nodes: 8 fill up before a plan. With a retry weight equal to the
     # rewiring weight there is no second search; with another, one more.
     scenario = load_scenario('s1')
     problem = PlanningProblem.from_scenario(scenario)
     iterations = {}
     for retry in (0.0, 0.1):
-        planner = make_planner('pokerrt_star', scenario, SimPropagator, PlannerSettings(
+        planner = make_planner('informed_pokerrt', scenario, SimPropagator, PlannerSettings(
             max_nodes=8, time_budget_s=60.0, retry_rewire_yaw_weight=retry))
         try:
             result = planner.solve(problem, seed=0)
@@ -256,7 +275,7 @@ def test_a_start_touching_an_obstacle_is_accepted_but_not_one_inside_it():
         planner.close()
 
 
-@pytest.mark.parametrize('name', ['pokerrt', 'pokerrt_star'])
+@pytest.mark.parametrize('name', ['pokerrt', 'informed_pokerrt'])
 def test_a_box_left_where_every_poke_sweeps_the_arm_into_an_obstacle_is_unmovable(name):
     # Straddling S5's tunnel (a disturbed run left it there): the divider blocks the hand on
     # both sides, every poke was stopped by the arm's collision.

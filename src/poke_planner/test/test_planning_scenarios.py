@@ -11,8 +11,11 @@ from poke_sim_bridge.propagator import SimPropagator
 pytestmark = pytest.mark.unit
 
 
-@pytest.mark.parametrize('planner_name', ['pokerrt', 'pokerrt_star'])
-@pytest.mark.parametrize('scenario_name', ['s1', 's3', 's5', 's6'])
+@pytest.mark.parametrize('planner_name, scenario_name', [
+    *((planner, scenario) for planner in ('pokerrt', 'informed_pokerrt')
+      for scenario in ('s1', 's3', 's5', 's6')),
+    ('pokerrt_star', 's1'), ('pokerrt_star', 's3'),  # PokeRRT's search, reconnected
+])
 def test_seeded_plan_reaches_the_goal_when_replayed(scenario_name, planner_name):
     scenario = load_scenario(scenario_name)
     planner = make_planner(planner_name, scenario, SimPropagator,

@@ -1,4 +1,4 @@
-"""Unit tests of PokeRRT*'s models: goal distance field, strike speed map, random-poke data set
+"""Unit tests of informed PokeRRT's models: goal distance field, strike speed map, random-poke data set
 and pokes-to-go map. Each checks a model against what it stands for (geometry, the simulator)."""
 import math
 

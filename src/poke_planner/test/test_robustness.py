@@ -120,7 +120,7 @@ def solved_under_spread(planner: Planner) -> PlanningResult:
         planner.close()
 
 
-@pytest.mark.parametrize('name', ['pokerrt', 'pokerrt_star'])
+@pytest.mark.parametrize('name', ['pokerrt', 'informed_pokerrt'])
 def test_a_robust_plan_lands_in_the_goal_under_most_samples(name):
     settings = PlannerSettings(time_budget_s=60.0, robust_samples=8)
     result = solved_under_spread(make_planner(name, S1, SimPropagator, settings))
@@ -129,8 +129,8 @@ def test_a_robust_plan_lands_in_the_goal_under_most_samples(name):
     assert result.stats.robustness_pokes >= 1
 
 
-def test_pokerrt_stars_poking_reach_ends_where_the_arm_stops_reaching_the_object():
-    planner = make_planner('pokerrt_star', S1, SimPropagator)
+def test_informed_pokerrts_poking_reach_ends_where_the_arm_stops_reaching_the_object():
+    planner = make_planner('informed_pokerrt', S1, SimPropagator)
     try:
         reach = planner.poke_reach()
         assert reach < planner.reach  # the geometric reach is far too optimistic
@@ -148,10 +148,10 @@ def test_pokerrt_stars_poking_reach_ends_where_the_arm_stops_reaching_the_object
         planner.close()
 
 
-def test_pokerrt_star_keeps_the_models_of_an_object_it_planned_for_lately():
+def test_informed_pokerrt_keeps_the_models_of_an_object_it_planned_for_lately():
     """The executor's estimate moves between neighbouring values: going back to an object
     planned for a request ago reuses its data set and goal maps instead of rebuilding them."""
-    planner = make_planner('pokerrt_star', S1, SimPropagator)
+    planner = make_planner('informed_pokerrt', S1, SimPropagator)
     try:
         goal = PlanningProblem.from_scenario(S1).goal
         dataset, maps = planner.dataset, planner.goal_maps(goal)

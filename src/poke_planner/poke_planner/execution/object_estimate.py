@@ -108,7 +108,7 @@ class ObjectEstimator:
     def planning_model(self, step: float) -> dict[str, float]:
         """What the planner is given (planner_node's parameters, SPEC §5): the estimated
         friction and mass rounded to multiples of `step` times nominal, and their spread. A
-        planner's object models (PokeRRT*'s data set) are built per object and cached, so
+        planner's object models (informed PokeRRT's data set) are built per object and cached, so
         values on a coarse lattice are reused from goal to goal instead of rebuilt for every
         small change of the estimate."""
         estimate = self.estimate()

@@ -1,4 +1,4 @@
-"""planner_node: answers /poke_planner/plan_poke (nav_msgs/GetPlan) with PokeRRT or PokeRRT*.
+"""planner_node: answers /poke_planner/plan_poke (nav_msgs/GetPlan) with a planner of the registry.
 
 A thin adapter around the ROS-free planning library (SPEC §5): it turns a request into a
 `PlanningProblem` for its scenario, calls `Planner.solve` and publishes the answer:
@@ -45,23 +45,24 @@ planning registry) and every `PlannerSettings` field under its own name, declare
 their ranges by `poke_interfaces_py.parameters` (a number parameter also takes an integer).
 A bad value at start-up is logged as an error naming it and `main` returns 1. What a user
 changes while the stack runs may be set through the standard parameter services and applies
-from the next request: `time_budget_s`, `max_nodes`, `seed` (the search's; PokeRRT*'s data
-set keeps the start-up seed), `goal_bias` and `star_goal_bias`; a value of the wrong type or
+from the next request: `time_budget_s`, `max_nodes`, `seed` (the search's; the poke data set
+keeps the start-up seed), `goal_bias` and `informed_goal_bias`; a value of the wrong type or
 out of range is refused with the reason. The others shape the models built at start-up and
-are read-only (their descriptions say so). Four more describe the object the planner plans for and may be set
-at run time through the standard parameter services (SPEC §5): `object_friction` and
-`object_mass`, by default the scenario's nominal values, and their spreads
-`object_friction_std` and `object_mass_std` (15 % of them), from which `robust_samples`
-draws objects. The executor sets them to its estimate of the real object before each
-request; a value out of range is refused with the reason, and an accepted one applies from
-the next request on (a search in progress keeps the model it started with). PokeRRT* then
-builds its data set for the new object (cached, like any other object's). The status adds
-`object_friction`, `object_mass`, `predicted_success`, `robustness_pokes`,
-`nominal_fallback` (no plan passed the robustness checks, so the plan is the nominal
-object's, its predicted_success below robust_fraction) and `unmovable` (no poke of robot 1
-can move the object from the start). Start-up then builds the planner's models (PokeRRT*: the data set
-and the strike speed map, cached on disk) before the plan service appears, and logs how long
-that took: a warm cache takes a fraction of a second, a cold one a few seconds.
+are read-only (their descriptions say so). Four more describe the object the planner plans
+for and may be set at run time through the standard parameter services (SPEC §5):
+`object_friction` and `object_mass`, by default the scenario's nominal values, and their
+spreads `object_friction_std` and `object_mass_std` (15 % of them), from which
+`robust_samples` draws objects. The executor sets them to its estimate of the real object
+before each request; a value out of range is refused with the reason, and an accepted one
+applies from the next request on (a search in progress keeps the model it started with).
+pokerrt_star and informed_pokerrt then build their data set for the new object (cached, like
+any other object's). The status adds `object_friction`, `object_mass`, `predicted_success`,
+`robustness_pokes`, `nominal_fallback` (no plan passed the robustness checks, so the plan is
+the nominal object's, its predicted_success below robust_fraction) and `unmovable` (no poke
+of robot 1 can move the object from the start). Start-up then builds the planner's models
+(pokerrt_star: the data set; informed_pokerrt: the data set and the strike speed map, cached
+on disk) before the plan service appears, and logs how long that took: a warm cache takes a
+fraction of a second, a cold one a few seconds.
 Shutdown stops a search in progress at its next termination check, so Ctrl-C never waits
 for the time budget.
 """
@@ -136,8 +137,9 @@ class PlannerNodeParameters:
     scenario: str = setting(
         's1', "scenario to plan in: 's1'..'s6' (config/s<N>.yaml) or a scenario file path")
     planner: str = setting(
-        DEFAULT_PLANNER, f"planner, one of {', '.join(planner_names())}: 'pokerrt_star' "
-        "(informed, fewer pokes, the default) or 'pokerrt' (the paper's)")
+        DEFAULT_PLANNER, f"planner, one of {', '.join(planner_names())}: 'informed_pokerrt' "
+        "(informed by a poke model, fewest pokes, the default), 'pokerrt' (the paper's) or "
+        "'pokerrt_star' (the journal's)")
 
 
 def parameter_defaults() -> dict[str, object]:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from poke_interfaces_py.scenario import Scenario
 from poke_planner.planning.base import Planner
+from poke_planner.planning.informed_pokerrt import InformedPokeRRT
 from poke_planner.planning.pokerrt import PokeRRT
 from poke_planner.planning.pokerrt_star import PokeRRTStar
 from poke_planner.planning.propagator import PropagatorFactory
@@ -16,10 +17,11 @@ from poke_planner.planning.settings import PlannerSettings
 PLANNERS: dict[str, type[Planner]] = {planner.name: planner for planner in (
     PokeRRT,
     PokeRRTStar,
+    InformedPokeRRT,
 )}
 """Planner classes by the name users choose them with (each class's `name`)."""
 
-DEFAULT_PLANNER = 'pokerrt_star'
+DEFAULT_PLANNER = 'informed_pokerrt'
 
 
 def planner_names() -> tuple[str, ...]:

@@ -67,11 +67,18 @@ class PokeRRT(Planner):
                               problem, termination, stats)
             tree.record_extension(near, new is not None, self.settings.max_extension_failures,
                                   towards_goal=is_goal)
+            if new is not None:
+                self.connect(tree, new, termination, stats)
             if new is not None and self.reached(tree, new):
                 goal_nodes.append(new)
                 if stop_at_goal:
                     break
         return goal_nodes
+
+    def connect(self, tree: PokeTree, new: int, termination: Termination,
+                stats: PlanningStats) -> None:
+        """Reconnect the tree around its new node `new`: PokeRRT keeps the tree as it grew
+        (PokeRRT* chooses the new node's parent and rewires its neighbours)."""
 
     def usable(self, start: PlanarPose, action: PokeAction, pose: PlanarPose,
                first: bool) -> bool:

@@ -9,7 +9,7 @@ from poke_interfaces_py.settings import SettingError, check_settings, setting
 
 @dataclass(frozen=True)
 class PlannerSettings:
-    """Every tunable of PokeRRT and PokeRRT*; see config/planner.yaml for their meaning."""
+    """Every tunable of the planners; see config/planner.yaml for their meaning."""
 
     goal_bias: float = setting(
         0.3,
@@ -63,8 +63,8 @@ class PlannerSettings:
     seed: int = setting(
         0,
         'seed of the random generator; every request uses it, so the same request gives the same '
-        'plan (set at run time, it seeds the search; PokeRRT*\'s poke data set keeps the seed '
-        'the node started with)',
+        'plan (set at run time, it seeds the search; the poke data set keeps the seed the node '
+        'started with)',
         0, 2**31 - 1, read_only=False)
     yaw_weight: float = setting(
         0.2,
@@ -121,54 +121,70 @@ class PlannerSettings:
         'relative spread of friction and mass at most assumed for a last poke that follows '
         'other pokes (the executor learns the object from them)',
         0.0, 10.0)
-    # PokeRRT* only
+    # pokerrt_star and informed_pokerrt
     dataset_size: int = setting(
         300,
-        'PokeRRT* only: random pokes simulated for the displacement data set',
+        'pokerrt_star and informed_pokerrt: random pokes simulated for the displacement data set',
         1, 100000)
     fastest_pokes: int = setting(
         60,
-        'PokeRRT* only: pokes at speed_max simulated for the data set besides the random ones '
-        '(uniform contour point)',
+        'pokerrt_star and informed_pokerrt: pokes at speed_max simulated for the data set '
+        'besides the random ones (uniform contour point)',
         0, 100000)
+    # pokerrt_star only
+    reconnect_tolerance: float = setting(
+        0.02,
+        'pokerrt_star only: a re-simulated poke becomes a node\'s new incoming edge '
+        '(choose-parent, rewiring) if it lands within this SE(2) distance of the node (m)',
+        0.0, 1.0)
+    reconnect_candidates: int = setting(
+        4,
+        'pokerrt_star only: neighbours re-simulated per new node for choose-parent, and again '
+        'for rewiring',
+        0, 1000)
+    # informed_pokerrt only
     delta_q_proposals: int = setting(
         12,
-        'PokeRRT* only: data-set predictions re-simulated per extension (closest to q_rand, '
-        'or fewest predicted pokes to go for the goal sample)',
+        'informed_pokerrt only: data-set predictions re-simulated per extension (closest to '
+        'q_rand, or fewest predicted pokes to go for the goal sample)',
         0, 1000)
-    star_goal_bias: float = setting(
+    informed_goal_bias: float = setting(
         0.5,
-        'PokeRRT* only: probability that q_rand is the goal, in [0, 1]; its goal samples run '
-        'the informed best-first expansion',
+        'informed_pokerrt only: probability that q_rand is the goal, in [0, 1]; its goal '
+        'samples run the informed best-first expansion',
         0.0, 1.0, read_only=False)
     refine_time_s: float = setting(
         2.0,
-        'PokeRRT* only: longest time spent after the first solution looking for fewer pokes '
-        '(s); the search stops sooner once the plan has as few pokes as the poke model predicts',
+        'informed_pokerrt only: longest time spent after the first solution looking for fewer '
+        'pokes (s); the search stops sooner once the plan has as few pokes as the poke model '
+        'predicts',
         0.0, 3600.0)
     refine_time_fraction: float = setting(
         0.5,
-        'PokeRRT* only: the refinement lasts at most this fraction of the time the search took '
-        'to find the first solution (and at most refine_time_s): the informed search\'s first '
-        'plan is nearly always its best, so a quick first plan is not held back for seconds',
+        'informed_pokerrt only: the refinement lasts at most this fraction of the time the '
+        'search took to find the first solution (and at most refine_time_s): the informed '
+        'search\'s first plan is nearly always its best, so a quick first plan is not held '
+        'back for seconds',
         0.0, 100.0)
     refine_goal_bias: float = setting(
         0.9,
-        'PokeRRT* only: star_goal_bias while refining, in [0, 1]',
+        'informed_pokerrt only: informed_goal_bias while refining, in [0, 1]',
         0.0, 1.0)
     rewire_radius_fraction: float = setting(
         0.2,
-        'PokeRRT* only: rewiring radius as a fraction of the mean random-poke displacement',
+        'informed_pokerrt only: rewiring radius as a fraction of the mean random-poke '
+        'displacement',
         0.0, 10.0)
     rewire_yaw_weight: float = setting(
         0.0,
-        'PokeRRT* only: weight of the yaw difference (modulo a half turn) in the rewiring '
-        'distance (m/rad); 0 prunes by position alone',
+        'informed_pokerrt only: weight of the yaw difference (modulo a half turn) in the '
+        'rewiring distance (m/rad); 0 prunes by position alone',
         0.0, 10.0)
     retry_rewire_yaw_weight: float = setting(
         0.1,
-        'PokeRRT* only: a search that reaches max_nodes without a plan starts over, for the '
-        'time left, with this rewire_yaw_weight (equal to rewire_yaw_weight: no second search)',
+        'informed_pokerrt only: a search that reaches max_nodes without a plan starts over, for '
+        'the time left, with this rewire_yaw_weight (equal to rewire_yaw_weight: no second '
+        'search)',
         0.0, 10.0)
 
     def __post_init__(self) -> None:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from poke_interfaces_py.domain import PlanarPose, PokeAction, PokePlan
-from poke_interfaces_py.geometry import distances_to
+from poke_interfaces_py.geometry import carry_pose, distances_to, reanchor
 from poke_planner.planning.problem import GraphSnapshot
 
 
@@ -104,6 +104,31 @@ class PokeTree:
         self.failures[index] = 0 if succeeded else self.failures[index] + 1
         if self.failures[index] >= max_failures * (4 if index == 0 else 1):
             self.active[index] = False
+
+    def reconnect(self, index: int, parent: int, action: PokeAction, pose: PlanarPose) -> None:
+        """Node `index` is reached from node `parent` by `action` and rests at `pose` from now
+        on. Its subtree moves with it: each later poke is re-anchored to the moved pose and its
+        resting pose carried rigidly (a prediction the caller replays before trusting it),
+        and every poke count below it follows the new parent's."""
+        children: dict[int, list[int]] = {}
+        for i, node in enumerate(self.nodes):
+            children.setdefault(node.parent, []).append(i)
+        old = self.nodes[index].pose
+        self._set(index, pose, parent, action)
+        stack = [(child, old) for child in children.get(index, [])]
+        while stack:
+            child, parent_was = stack.pop()
+            node, parent_now = self.nodes[child], self.nodes[self.nodes[child].parent].pose
+            was = node.pose
+            self._set(child, carry_pose(was, parent_was, parent_now), node.parent,
+                      reanchor(node.action, parent_was, parent_now))
+            stack += [(grandchild, was) for grandchild in children.get(child, [])]
+
+    def _set(self, index: int, pose: PlanarPose, parent: int, action: PokeAction) -> None:
+        pokes = self.nodes[parent].pokes + 1
+        self.nodes[index] = Node(pose, parent, action, pokes)
+        self._xyz[index] = (pose.x, pose.y, pose.yaw)
+        self._pokes[index] = pokes
 
     def path_to(self, index: int) -> list[int]:
         """Node indices from the root to `index`."""

@@ -1,11 +1,11 @@
 """Planner benchmark: every planner x scenario, N seeded trials from the scenario's start.
 
-    make bench-planner TRIALS=20 SCENARIOS=s1,s3,random:50 PLANNERS=pokerrt,pokerrt_star
+    make bench-planner TRIALS=20 SCENARIOS=s1,s3,random:50 PLANNERS=pokerrt,informed_pokerrt
     python -m poke_planner.tools.planner_benchmark --trials 20 --scenarios s1,random:50:7
 
 Trials run on worker processes (both cores by default; `--workers 1` runs them in this
 process, where a planner may start rollout workers of its own). A trial's planning time is
-the request's: each planner builds its object models first (`Planner.prepare`: PokeRRT*'s
+the request's: each planner builds its object models first (`Planner.prepare`: informed PokeRRT's
 data set and strike speed map), as planner_node does before it offers its service, and that
 time is its own column ("models s", the median over the planners that built them). `random:COUNT[:SEED]` stands for the
 generated scenarios of `tools.random_scenarios` (tables nobody tuned for), which get
@@ -42,15 +42,18 @@ from poke_planner.planning.settings import PlannerSettings
 from poke_planner.tools import random_scenarios
 from poke_sim_bridge.propagator import SimPropagator
 
-# SPEC §8: mean task time (s) and mean pokes of the published results, per scenario.
+# SPEC §8: mean task time (s) and mean pokes of the published results, per scenario. The
+# informed planner is set beside the paper's PokeRRT*, the planner it improves on.
 PAPER_TASK_TIME = {
     'pokerrt': (49.69, 196.54, 167.55, 64.14, 116.35, 171.77),
     'pokerrt_star': (46.43, 212.74, 232.42, 70.47, 132.62, 130.01),
 }
+PAPER_TASK_TIME['informed_pokerrt'] = PAPER_TASK_TIME['pokerrt_star']
 PAPER_POKES = {
     'pokerrt': (6.10, 8.21, 7.94, 6.77, 4.56, 8.17),
     'pokerrt_star': (3.93, 4.62, 4.49, 4.76, 3.71, 3.65),
 }
+PAPER_POKES['informed_pokerrt'] = PAPER_POKES['pokerrt_star']
 ERROR = 'ERROR'
 """`Trial.status` of a trial that raised instead of answering."""
 
@@ -221,7 +224,7 @@ def main(argv: list[str] | None = None) -> int:
                         help='trials per generated scenario (default: 1)')
     parser.add_argument('--scenarios', default='s1,s2,s3,s4,s5,s6',
                         help='names, paths and random:COUNT[:SEED], comma-separated')
-    parser.add_argument('--planners', default='pokerrt,pokerrt_star')
+    parser.add_argument('--planners', default='pokerrt,informed_pokerrt')
     parser.add_argument('--workers', type=int, default=2)
     parser.add_argument('--budget', type=float, default=240.0, help='time budget per plan (s)')
     parser.add_argument('--csv', type=Path, default=Path('bench_results/planner.csv'))

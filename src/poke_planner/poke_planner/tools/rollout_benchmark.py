@@ -7,7 +7,7 @@ Both planners of a scenario are built and prepared first, and each solves one re
 100) before timing, so the models and the goal's maps exist: the table compares the search
 alone. The two solve each seed in turn, in the same process, so machine load hits both
 alike. "Same plan" counts the seeds whose plans have the same poses; a search the time
-budget cuts short (PokeRRT*'s refinement) may differ.
+budget cuts short (informed PokeRRT's refinement) may differ.
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """How far the object still has to travel to the goal, around obstacles: a distance field.
 
-PokeRRT*'s informed choices (which node to extend towards the goal, which Δq proposal to
+informed PokeRRT's informed choices (which node to extend towards the goal, which Δq proposal to
 simulate, which plans branch and bound can drop) need "distance left to the goal region".
 Straight-line distance is blind to obstacles: in S2, S3 and S5 it leads the search into the
 obstacle between start and goal. The field holds the shortest grid path (16 neighbours: the

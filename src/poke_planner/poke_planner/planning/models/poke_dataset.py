@@ -1,7 +1,7 @@
-"""PokeRRT*'s models of pokes, built from the simulator once and cached on disk.
+"""informed PokeRRT's models of pokes, built from the simulator once and cached on disk.
 
 - The random-poke data set: what displacement each of `dataset_size` random pokes (contour
-  point, speed) causes. PokeRRT* (journal version) uses it twice: the rewiring radius r is
+  point, speed) causes. Informed PokeRRT uses it twice: the rewiring radius r is
   the mean displacement of random pokes, and Δq proposals predict where a poke will take the
   object before the poke is simulated. Entries are in the object's frame (contour arc length,
   speed → dx, dy, dyaw), so they transfer to any resting pose. Each poke is simulated on a
