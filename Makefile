@@ -12,7 +12,7 @@ RUN := source $(VENV)/bin/activate && source install/setup.bash &&
 
 TRIALS ?= 20
 SCENARIOS ?= s1,s2,s3,s4,s5,s6
-PLANNERS ?= pokerrt,informed_pokerrt
+PLANNERS ?= pokerrt,pokerrt_star,informed_pokerrt
 SCENARIO ?= s3
 
 .PHONY: venv build test scenes random-scenes clean bench-sim bench-planner bench-rollouts demo bench-stack \
