@@ -23,6 +23,9 @@ SIM_RESET_SERVICE = '/poke_sim/reset'
 # SPEC §5's additions: planning can be abandoned; every node reports its health (REP 107).
 PLANNER_CANCEL_SERVICE = '/poke_planner/cancel'
 DIAGNOSTICS_TOPIC = '/diagnostics'
+# ROS 2's own topics a bag of a run holds too: every node's log lines; the simulated time.
+ROSOUT_TOPIC = '/rosout'
+CLOCK_TOPIC = '/clock'
 
 # The executor <-> arm driver seam (see `poke_interfaces_py.strike_interface`).
 STRIKE_TOPIC = '/poke_sim/strike'
@@ -32,6 +35,8 @@ TOPICS = (
     GOAL_TOPIC, OBJECT_POSE_TOPIC, JOINT_STATES_TOPIC,
     PLANNER_PATH_TOPIC, PLANNER_POKE_SEQUENCE_TOPIC, PLANNER_STATUS_TOPIC, PLANNER_GRAPH_TOPIC,
     EXECUTOR_STATUS_TOPIC, STRIKE_TOPIC, STRIKE_STATUS_TOPIC, DIAGNOSTICS_TOPIC,
+    ROSOUT_TOPIC,
+    CLOCK_TOPIC,
 )
 SERVICES = (PLAN_POKE_SERVICE, EXECUTOR_CANCEL_SERVICE, SIM_RESET_SERVICE,
             PLANNER_CANCEL_SERVICE)

@@ -3,11 +3,13 @@
 Latched topics are transient local: a subscriber only receives the message published before
 it joined if it asks for TRANSIENT_LOCAL durability itself, so subscribers to those topics
 must use `LATCHED` too. `qos_for(topic)` returns the profile of any topic of `names.TOPICS`.
-Every profile is reliable: losing a goal, a strike or a pose sample is never acceptable here,
-and all traffic stays on one machine or a small lab network.
+Every profile of the stack's own topics is reliable: losing a goal, a strike or a pose sample
+is never acceptable here, and all traffic stays on one machine or a small lab network.
+ROS 2's own /rosout and /clock keep the profiles rcl and rclpy give them.
 """
 from __future__ import annotations
 
+from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from poke_interfaces_py import names
@@ -33,6 +35,18 @@ COMMAND = _reliable(10, DurabilityPolicy.VOLATILE)
 HEALTH = _reliable(10, DurabilityPolicy.VOLATILE)
 """/diagnostics: what diagnostic_updater and the aggregator use (reliable, volatile)."""
 
+ROSOUT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                    reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.TRANSIENT_LOCAL, lifespan=Duration(seconds=10))
+"""/rosout as every node's rcl logger publishes it (rcl_qos_profile_rosout_default): a reader
+that joins late, such as the recorder, still gets each node's log lines of the last 10 s."""
+
+CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                   reliability=ReliabilityPolicy.BEST_EFFORT,
+                   durability=DurabilityPolicy.VOLATILE)
+"""/clock as every node with use_sim_time reads it (rclpy's TimeSource): best effort, which
+matches a best-effort and a reliable publisher alike."""
+
 TOPIC_QOS: dict[str, QoSProfile] = {
     names.PLANNER_PATH_TOPIC: LATCHED,
     names.PLANNER_POKE_SEQUENCE_TOPIC: LATCHED,
@@ -45,6 +59,8 @@ TOPIC_QOS: dict[str, QoSProfile] = {
     names.GOAL_TOPIC: COMMAND,
     names.STRIKE_TOPIC: COMMAND,
     names.DIAGNOSTICS_TOPIC: HEALTH,
+    names.ROSOUT_TOPIC: ROSOUT,
+    names.CLOCK_TOPIC: CLOCK,
 }
 
 

@@ -26,6 +26,8 @@ SPEC_NAMES = {
     'STRIKE_STATUS_TOPIC': '/poke_sim/strike_status',
     'PLANNER_CANCEL_SERVICE': '/poke_planner/cancel',
     'DIAGNOSTICS_TOPIC': '/diagnostics',
+    'ROSOUT_TOPIC': '/rosout',
+    'CLOCK_TOPIC': '/clock',
 }
 
 
@@ -85,6 +87,8 @@ def test_profile_settings(profile, durability, depth):
     (names.GOAL_TOPIC, qos.COMMAND),
     (names.STRIKE_TOPIC, qos.COMMAND),
     (names.DIAGNOSTICS_TOPIC, qos.HEALTH),
+    (names.ROSOUT_TOPIC, qos.ROSOUT),
+    (names.CLOCK_TOPIC, qos.CLOCK),
 ])
 def test_topic_profile(topic, profile):
     assert qos.qos_for(topic) is profile

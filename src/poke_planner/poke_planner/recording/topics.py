@@ -1,9 +1,12 @@
-"""The stack's recordable topics and their message types (SPEC §5 and the strike seam)."""
+"""The stack's recordable topics and their message types (SPEC §5, the strike seam, and ROS 2's
+/rosout and /clock)."""
 from __future__ import annotations
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as PathMsg
+from rcl_interfaces.msg import Log
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
@@ -22,8 +25,10 @@ TOPIC_TYPES: dict[str, type] = {
     names.STRIKE_TOPIC: MultiDOFJointTrajectory,
     names.STRIKE_STATUS_TOPIC: DiagnosticStatus,
     names.DIAGNOSTICS_TOPIC: DiagnosticArray,
+    names.ROSOUT_TOPIC: Log,
+    names.CLOCK_TOPIC: Clock,
 }
-"""Message type of every contract topic (SPEC §5 and the strike seam)."""
+"""Message type of every topic of `names.TOPICS`."""
 
 
 def message_type_name(msg_type: type) -> str:
