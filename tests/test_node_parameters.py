@@ -49,8 +49,10 @@ def build(node_class: type, context: Context, **values: object):
     (PlannerNode, 'scenario', 's9', "parameter 'scenario': "),
     (SimBridgeNode, 'scenario', 's9', "parameter 'scenario': "),
     (RecorderNode, 'topics', ['/nope'], "parameter 'topics' must list topics of the stack"),
+    (RecorderNode, 'scenario_node', 'sim_node', "parameter 'scenario_node' must be one of"),
 ], ids=['planner-range', 'planner-seed', 'planner-type', 'executor-range', 'executor-type',
-        'sim-range', 'sim-nested', 'planner-scenario', 'sim-scenario', 'recorder-topics'])
+        'sim-range', 'sim-nested', 'planner-scenario', 'sim-scenario', 'recorder-topics',
+        'recorder-scenario-node'])
 def test_a_bad_value_is_refused_at_construction_naming_the_parameter(
         context, tmp_path, node_class, name, value, message):
     extra = {'output': str(tmp_path / 'bag')} if node_class is RecorderNode else {}

@@ -8,13 +8,18 @@ the scenario start (`reset_sim`); s5 and the disturbed run have stacks of their 
 from __future__ import annotations
 
 import math
+import subprocess
 import time
 from dataclasses import fields
 from pathlib import Path
 
 import pytest
 import yaml
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Quaternion
+from mcap.reader import make_reader
+from rcl_interfaces.msg import Log
+from rclpy.serialization import deserialize_message
 from rosbags.highlevel import AnyReader
 
 from poke_interfaces_py.conversions import (
@@ -23,15 +28,17 @@ from poke_interfaces_py.conversions import (
 )
 from poke_interfaces_py.domain import ExecutorState, FailureCause, PlanarPose, Status, StrikeState
 from poke_interfaces_py.names import (
-    EXECUTOR_STATUS_KEYS, EXECUTOR_STATUS_TOPIC, GOAL_TOPIC, OBJECT_POSE_TOPIC,
-    PLANNER_PATH_TOPIC, PLANNER_POKE_SEQUENCE_TOPIC,
+    CLOCK_TOPIC, DIAGNOSTICS_TOPIC, EXECUTOR_STATUS_KEYS, EXECUTOR_STATUS_TOPIC, GOAL_TOPIC,
+    OBJECT_POSE_TOPIC, PLANNER_PATH_TOPIC, PLANNER_POKE_SEQUENCE_TOPIC, ROSOUT_TOPIC,
 )
 from poke_interfaces_py.reasons import GOAL_CANCELED as CANCELED_REASON
 from poke_interfaces_py.reasons import GOAL_PREEMPTED as PREEMPTED_REASON
 from poke_planner.execution.object_estimate import EstimatorSettings
 from poke_planner.nodes.executor_node import ExecutorParameters
 from poke_planner.recording.bag_writer import TYPESTORE
-from poke_planner.tools.launcher import NodeSpec, Stack, wait_for
+from poke_planner.tools.launcher import (
+    NodeSpec, Stack, executable_path, find_install_dir, wait_for,
+)
 
 pytestmark = pytest.mark.stack
 
@@ -122,15 +129,22 @@ def test_cancel_stops_a_run(stack):
     assert not response.success and 'no goal' in response.message
 
 
-def test_a_recorded_run_holds_goal_poses_plan_pokes_and_statuses(stack, tmp_path):
-    bag_dir = tmp_path / 'bag'
+@pytest.fixture(scope='module')
+def recorded_run(stack, tmp_path_factory) -> Path:
+    """The bag of one s1 goal, recorded by recorder_node (the stack's config/ parameters plus
+    the tests' overrides). The recorder counts as up once its health says the bag holds the
+    parameters of every node of the stack."""
+    bag_dir = tmp_path_factory.mktemp('recorded') / 'bag'
     stack.start_recorder(bag_dir)
     status = run_scenario_goal(stack)
     assert_succeeded(stack, status, stack.scenario.goal.tolerance)
     assert stack.stop_recorder() == 0
+    return bag_dir
 
+
+def test_a_recorded_run_holds_goal_poses_plan_pokes_and_statuses(stack, recorded_run):
     found: dict[str, list] = {}
-    with AnyReader([bag_dir], default_typestore=TYPESTORE) as reader:
+    with AnyReader([recorded_run], default_typestore=TYPESTORE) as reader:
         for connection, _, raw in reader.messages():
             found.setdefault(connection.topic, []).append(
                 TYPESTORE.deserialize_cdr(raw, connection.msgtype))
@@ -142,6 +156,61 @@ def test_a_recorded_run_holds_goal_poses_plan_pokes_and_statuses(stack, tmp_path
     assert len(path_to_poses(path)) == len(poke_sequence_to_actions(sequence)) + 1
     states = [diagnostic_to_status(m).message for m in found[EXECUTOR_STATUS_TOPIC]]
     assert {'PLANNING', 'EXECUTING'} <= set(states) and states[-1] == 'SUCCEEDED'
+
+
+def test_an_mcap_reader_finds_the_logs_the_health_and_what_the_run_was(stack, recorded_run):
+    """The bag read with the `mcap` package alone: ROS 2 Jazzy's own topics are in it, and the
+    metadata says which scenario, parameters and version the run had."""
+    with (recorded_run / f'{recorded_run.name}.mcap').open('rb') as stream:
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+        topics = {channel.topic for channel in summary.channels.values()}
+        counts = {summary.channels[channel_id].topic: count for channel_id, count
+                  in summary.statistics.channel_message_counts.items()}
+        logs = [deserialize_message(message.data, Log) for _, _, message
+                in reader.iter_messages(topics=[ROSOUT_TOPIC])]
+        health = [status for _, _, message in reader.iter_messages(topics=[DIAGNOSTICS_TOPIC])
+                  for status in deserialize_message(message.data, DiagnosticArray).status]
+        (record,) = [m for m in reader.iter_metadata() if m.name == 'rosbag2']
+    assert {ROSOUT_TOPIC, DIAGNOSTICS_TOPIC, CLOCK_TOPIC, GOAL_TOPIC, OBJECT_POSE_TOPIC,
+            EXECUTOR_STATUS_TOPIC} <= topics
+    assert counts[ROSOUT_TOPIC] == len(logs) > 0
+    assert any(log.name == 'executor_node' and log.msg.startswith('SUCCEEDED: ')
+               for log in logs), [log.msg for log in logs]
+    assert {'sim_bridge_node', 'planner_node', 'executor_node', 'recorder_node'} <= \
+        {status.name for status in health}
+    recorder = [{kv.key: kv.value for kv in status.values} for status in health
+                if status.name == 'recorder_node' and status.message == 'recording']
+    assert recorder and int(recorder[-1]['messages']) > 0  # messages written, every beat
+
+    custom = yaml.safe_load(record.metadata['serialized_metadata'])['custom_data']
+    assert custom['pokerrt.scenario'] == Path(stack.scenario.source).read_text()
+    assert f"<version>{custom['pokerrt.version']}</version>" in \
+        (SRC / 'poke_planner/package.xml').read_text()
+    parameters = {node: yaml.safe_load(custom[f'pokerrt.parameters/{node}'])[f'/{node}']
+                  ['ros__parameters'] for node in ('sim_bridge_node', 'planner_node',
+                                                   'executor_node')}
+    # The values the nodes ran with: the config/ files plus the tests' overrides.
+    assert parameters['sim_bridge_node']['scenario'] == 's1'
+    assert parameters['sim_bridge_node']['real_time_factor'] == 0.0
+    assert parameters['planner_node']['time_budget_s'] == 60.0
+    assert parameters['executor_node']['driver_timeout_s'] == DRIVER_TIMEOUT_S
+    with EXECUTOR_CONFIG.open() as config:
+        configured = yaml.safe_load(config)['executor_node']['ros__parameters']
+    assert parameters['executor_node']['max_replans'] == configured['max_replans']
+
+
+def test_run_report_reports_on_the_bag_alone(recorded_run):
+    """README: `install/poke_planner/lib/poke_planner/run_report BAG`, nothing else."""
+    run_report = executable_path(find_install_dir(), 'poke_planner', 'run_report')
+    done = subprocess.run([str(run_report), str(recorded_run)], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert 'scenario: s1 (stored in the bag, recorded from ' in done.stdout
+    assert 'outcome: SUCCEEDED' in done.stdout
+    assert '  poke 1: ' in done.stdout  # the per-poke errors and times
+    picture = recorded_run.with_name(recorded_run.name + '.png')
+    assert picture.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
 
 def test_killing_the_sim_bridge_mid_run_fails_the_goal(stack):

@@ -8,12 +8,14 @@ graph for as long as DDS discovery takes to notice, 10-20 s).
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable, Mapping
+from dataclasses import replace
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.callback_groups import CallbackGroup
 from rclpy.node import Node
 
-from poke_interfaces_py.conversions import make_status, status_to_diagnostic
+from poke_interfaces_py.conversions import format_value, make_status, status_to_diagnostic
 from poke_interfaces_py.domain import Level, Status
 from poke_interfaces_py.names import DIAGNOSTICS_TOPIC
 from poke_interfaces_py.qos import qos_for
@@ -22,10 +24,17 @@ HEALTH_PERIOD_S = 1.0
 
 
 class HealthPublisher:
-    """A node's health: `update` it whenever it changes; it is repeated every second."""
+    """A node's health: `update` it whenever it changes; it is repeated every second.
 
-    def __init__(self, node: Node, group: CallbackGroup | None = None) -> None:
+    `counters`, if given, returns values read afresh for every publication and added to the
+    status, for numbers that change too often to publish on every change (the recorder's
+    messages written); a change of theirs alone publishes nothing.
+    """
+
+    def __init__(self, node: Node, group: CallbackGroup | None = None,
+                 counters: Callable[[], Mapping[str, object]] | None = None) -> None:
         self._node = node
+        self._counters = counters
         self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                                 qos_for(DIAGNOSTICS_TOPIC))
         self._lock = threading.Lock()
@@ -46,6 +55,9 @@ class HealthPublisher:
             return
         with self._lock:
             status = self._status
+        if self._counters is not None:
+            status = replace(status, values={
+                **status.values, **{k: format_value(v) for k, v in self._counters().items()}})
         msg = DiagnosticArray(status=[status_to_diagnostic(status)])
         msg.header.stamp = self._node.get_clock().now().to_msg()
         self._publisher.publish(msg)

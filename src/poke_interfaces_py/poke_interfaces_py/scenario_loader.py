@@ -87,15 +87,24 @@ def load_scenario(name_or_path: str | os.PathLike[str]) -> Scenario:
             raise ScenarioError(f'{path}: no such scenario file (available: {available})')
         raise ScenarioError(f'{path}: no such scenario file')
     try:
-        with path.open(encoding='utf-8') as stream:
-            data = yaml.load(stream, Loader=_StrictLoader)  # a SafeLoader subclass
+        text = path.read_text(encoding='utf-8')
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f'{path}: cannot read: {exc}') from exc
+    return parse_scenario(text, str(path))
+
+
+def parse_scenario(text: str, source: str) -> Scenario:
+    """Validate the text of a scenario file (as a bag stores it, say); `source` names it in
+    errors and becomes `Scenario.source`. Raises `ScenarioError`."""
+    try:
+        data = yaml.load(text, Loader=_StrictLoader)  # a SafeLoader subclass
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
         where = f'line {mark.line + 1}, column {mark.column + 1}: ' if mark else ''
-        raise ScenarioError(f'{path}: invalid YAML: {where}{exc.problem}') from exc
-    except (yaml.YAMLError, OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f'{path}: cannot read: {exc}') from exc
-    return _Reader(str(path)).scenario(data)
+        raise ScenarioError(f'{source}: invalid YAML: {where}{exc.problem}') from exc
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f'{source}: cannot read: {exc}') from exc
+    return _Reader(source).scenario(data)
 
 
 class _StrictLoader(yaml.SafeLoader):

@@ -1,13 +1,19 @@
-"""Recording runs: BagWriter, the installed recorder_node under SIGTERM/SIGINT, run_report."""
+"""Recording runs: BagWriter, the bag's metadata, the installed recorder_node under
+SIGTERM/SIGINT, run_report."""
+import dataclasses
 import math
 import os
 import signal
+import struct
+import subprocess
 import time
 from dataclasses import astuple
+from datetime import datetime, timezone
 from pathlib import Path
 
 import pytest
 import rclpy
+import yaml
 from builtin_interfaces.msg import Time
 from rclpy.duration import Duration
 from rclpy.serialization import serialize_message
@@ -21,10 +27,15 @@ from poke_interfaces_py.conversions import (
     planar_pose_to_pose_stamped, poke_sequence_to_actions, status_to_diagnostic,
 )
 from poke_interfaces_py.domain import ExecutorState, PlanarPose, PokeAction, PokePlan
+from poke_interfaces_py.domains import release_domain_id, reserve_domain_id
 from poke_interfaces_py.qos import qos_for
-from poke_interfaces_py.scenario_loader import load_scenario
+from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario, resolve_scenario_path
 from poke_planner.recording import run_report
 from poke_planner.recording.bag_writer import TYPESTORE, BagWriter, BagWriterError
+from poke_planner.recording.run_metadata import (
+    GIT_KEY, SCENARIO_KEY, STARTED_KEY, VERSION_KEY, RunMetadata, parameters_key,
+    parameters_metadata, recording_metadata, scenario_metadata,
+)
 from poke_planner.nodes.graph_markers import graph_markers
 from poke_planner.planning.problem import GraphSnapshot
 from poke_planner.recording.topics import TOPIC_TYPES, message_type_name
@@ -46,10 +57,16 @@ def pose_msg(pose: PlanarPose):
 
 
 def status_msg(state: ExecutorState, pokes: int = 0, replans: int = 0, planning: float = 0.0,
-               execution: float = 0.0, error: float = math.nan):
+               execution: float = 0.0, error: float = math.nan, yaw_error: float = math.nan):
     return status_to_diagnostic(executor_status(
         state, f'{state.value.lower()} for the test', pokes, replans, planning, execution,
-        error, error))
+        error, yaw_error))
+
+
+def custom_data(bag_dir: Path) -> dict[str, str]:
+    """The custom_data of the bag's metadata.yaml, as rosbag2 tools read it."""
+    metadata = yaml.safe_load((bag_dir / 'metadata.yaml').read_text())
+    return metadata['rosbag2_bagfile_information']['custom_data'] or {}
 
 
 def read_bag(bag_dir: Path) -> dict[str, list[tuple[int, object]]]:
@@ -117,6 +134,71 @@ def test_bag_writer_round_trips_serialized_messages(tmp_path):
 def test_bag_writer_refuses_an_existing_directory(tmp_path):
     with pytest.raises(BagWriterError, match='exists already'):
         BagWriter(tmp_path)
+
+
+@pytest.mark.unit
+def test_bag_writer_stores_metadata_where_rosbag2_tools_read_it(tmp_path):
+    bag_dir = tmp_path / 'bag'
+    with BagWriter(bag_dir) as bag:
+        bag.set_metadata('pokerrt.note', 'first')
+        bag.set_metadata('pokerrt.note', 'multi\nline: text')  # the last value wins
+        bag.set_metadata('pokerrt.other', '')
+    assert custom_data(bag_dir) == {'pokerrt.note': 'multi\nline: text', 'pokerrt.other': ''}
+    with pytest.raises(BagWriterError, match='is closed'):
+        bag.set_metadata('pokerrt.late', 'x')
+
+
+# --- the bag's metadata -------------------------------------------------------------------
+
+@pytest.mark.unit
+def test_stored_parameters_are_a_parameter_file_that_reads_back_the_same(tmp_path):
+    values = {'scenario': 's1', 'real_time_factor': 0.0, 'disturbance.enabled': True,
+              'disturbance.seed': 4, 'topics': ['/a', '/b'], 'limits': [1.5, 2.5],
+              'gain': 1.0, 'gain.extra': 2}  # 'gain.extra' lies below another parameter
+    ((key, text),) = parameters_metadata('/sim_bridge_node', values).items()
+    assert key == parameters_key('/sim_bridge_node') == 'pokerrt.parameters/sim_bridge_node'
+    assert yaml.safe_load(text)['/sim_bridge_node']['ros__parameters']['disturbance'] == \
+        {'enabled': True, 'seed': 4}  # nested, as `ros2 param dump` writes them
+    params_file = tmp_path / 'sim_bridge.yaml'
+    params_file.write_text(text)
+    # A node started with `--ros-args --params-file` (rcl's parser) gets the same values.
+    context, domain = rclpy.Context(), reserve_domain_id()
+    rclpy.init(context=context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO,
+               args=['--ros-args', '--params-file', str(params_file)])
+    try:
+        node = rclpy.create_node('sim_bridge_node', context=context,
+                                 automatically_declare_parameters_from_overrides=True)
+        loaded = {name: node.get_parameter(name).value for name in values}
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+        release_domain_id(domain)
+    assert loaded == values
+    assert RunMetadata.from_custom_data({key: text}).parameters == {'/sim_bridge_node': values}
+
+
+@pytest.mark.unit
+def test_recording_metadata_says_which_version_recorded_and_when():
+    started = datetime(2025, 1, 1, 12, 0, 0, 123000, tzinfo=timezone.utc)
+    entries = recording_metadata(started)
+    package_xml = Path(__file__).resolve().parents[1] / 'package.xml'
+    assert f'<version>{entries[VERSION_KEY]}</version>' in package_xml.read_text()
+    head = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], cwd=package_xml.parent,
+                          capture_output=True, text=True, check=True).stdout.strip()
+    assert head in entries[GIT_KEY]  # this test runs in a git checkout
+    assert datetime.fromisoformat(entries[STARTED_KEY]) == started
+    metadata = RunMetadata.from_custom_data(entries)
+    assert metadata.version_text() == f'{entries[VERSION_KEY]} (git {entries[GIT_KEY]})'
+
+
+@pytest.mark.unit
+def test_the_stored_scenario_is_the_scenario_file_itself():
+    entries = scenario_metadata('s1')
+    assert entries[SCENARIO_KEY] == resolve_scenario_path('s1').read_text()
+    scenario = RunMetadata.from_custom_data(entries).scenario('the test bag')
+    assert scenario == dataclasses.replace(load_scenario('s1'), source='the test bag')
+    with pytest.raises(ScenarioError, match='no-such-scenario.yaml'):
+        scenario_metadata('/nowhere/no-such-scenario.yaml')
 
 
 # --- recorder_node, as an installed executable --------------------------------------------
@@ -215,6 +297,15 @@ def test_recorder_node_writes_a_complete_bag_until_signalled(recorder, publisher
     assert {kv.key: kv.value for kv in status.values}['pokes_executed'] == '1'
     receive_times = [t for messages in found.values() for t, _ in messages]
     assert all(abs(t - time.time_ns()) < 120e9 for t in receive_times)  # receive time, not stamp
+    # The logs and the health of the nodes, the recorder's own among them.
+    assert any(log.name == 'recorder_node' and log.msg.startswith('recording ')
+               for _, log in found[names.ROSOUT_TOPIC])
+    assert any(status.name == 'recorder_node' and status.message == 'recording'
+               for _, health in found[names.DIAGNOSTICS_TOPIC] for status in health.status)
+    # Without stack nodes, the metadata says what recorded and when; no parameters, no scenario.
+    metadata = RunMetadata.from_custom_data(custom_data(bag_dir))
+    assert metadata.version and metadata.recording_started
+    assert (metadata.parameters, metadata.scenario_text) == ({}, '')
 
 
 @pytest.mark.stack
@@ -235,40 +326,67 @@ def graph_msg(poses: list[PlanarPose]) -> MarkerArray:
     return graph_markers(graph, load_scenario('s1').goal, STAMP, HALF_HEIGHT)
 
 
-@pytest.fixture
-def run_bag(tmp_path):
-    """A bag of a short s1 run with one replan, written with BagWriter."""
-    bag_dir = tmp_path / '20250101-120000-s1'
-    replan = PokePlan(actions=(POKE,), poses=(PlanarPose(0.70, -0.05, 0.2), GOAL))
-    s = 1_000_000_000
-    timeline = [
-        (0, names.GOAL_TOPIC, pose_msg(GOAL)),
-        (1 * s, names.EXECUTOR_STATUS_TOPIC, status_msg(ExecutorState.PLANNING)),
-        (2 * s, names.PLANNER_GRAPH_TOPIC, graph_msg(PLAN.poses[:2])),  # superseded
-        (3 * s, names.PLANNER_GRAPH_TOPIC, graph_msg(PLAN.poses)),
-        (3 * s, names.PLANNER_PATH_TOPIC, plan_to_path(PLAN, STAMP, HALF_HEIGHT)),
-        (4 * s, names.EXECUTOR_STATUS_TOPIC, status_msg(ExecutorState.EXECUTING, planning=0.5)),
-        (5 * s, names.OBJECT_POSE_TOPIC, pose_msg(PlanarPose(0.5, 0.0, 0.0))),
-        (6 * s, names.OBJECT_POSE_TOPIC, pose_msg(PlanarPose(0.70, -0.05, 0.2))),
-        (7 * s, names.EXECUTOR_STATUS_TOPIC,
-         status_msg(ExecutorState.REPLANNING, pokes=1, planning=0.5, execution=1.0)),
-        (8 * s, names.PLANNER_GRAPH_TOPIC, graph_msg(replan.poses)),
-        (8 * s, names.PLANNER_PATH_TOPIC, plan_to_path(replan, ns_to_stamp(8 * s), HALF_HEIGHT)),
-        (9 * s, names.OBJECT_POSE_TOPIC, pose_msg(PlanarPose(0.84, 0.09, 0.28))),
-        (10 * s, names.EXECUTOR_STATUS_TOPIC,
-         status_msg(ExecutorState.SUCCEEDED, pokes=2, replans=1, planning=0.75, execution=2.5,
-                    error=0.012)),
-    ]
+S = 1_000_000_000
+REPLAN = PokePlan(actions=(POKE,), poses=(PlanarPose(0.70, -0.05, 0.2), GOAL))
+TIMELINE = [
+    (0, names.EXECUTOR_STATUS_TOPIC,  # the end of an earlier goal
+     status_msg(ExecutorState.CANCELED, pokes=3, planning=9.0, execution=9.0)),
+    (0, names.GOAL_TOPIC, pose_msg(GOAL)),
+    (1 * S, names.EXECUTOR_STATUS_TOPIC, status_msg(ExecutorState.PLANNING)),
+    (2 * S, names.PLANNER_GRAPH_TOPIC, graph_msg(PLAN.poses[:2])),  # superseded
+    (3 * S, names.PLANNER_GRAPH_TOPIC, graph_msg(PLAN.poses)),
+    (3 * S, names.PLANNER_PATH_TOPIC, plan_to_path(PLAN, STAMP, HALF_HEIGHT)),
+    (4 * S, names.EXECUTOR_STATUS_TOPIC, status_msg(ExecutorState.EXECUTING, planning=0.5)),
+    (5 * S, names.OBJECT_POSE_TOPIC, pose_msg(PlanarPose(0.5, 0.0, 0.0))),
+    (6 * S, names.OBJECT_POSE_TOPIC, pose_msg(PlanarPose(0.70, -0.05, 0.2))),
+    (6 * S, names.EXECUTOR_STATUS_TOPIC,
+     status_msg(ExecutorState.EXECUTING, pokes=1, planning=0.5, execution=1.0, error=0.07,
+                yaw_error=0.1)),
+    (7 * S, names.EXECUTOR_STATUS_TOPIC,  # the arm refused poke 2
+     status_msg(ExecutorState.REPLANNING, pokes=1, planning=0.5, execution=1.0, error=0.07,
+                yaw_error=0.1)),
+    (8 * S, names.PLANNER_GRAPH_TOPIC, graph_msg(REPLAN.poses)),
+    (8 * S, names.PLANNER_PATH_TOPIC, plan_to_path(REPLAN, ns_to_stamp(8 * S), HALF_HEIGHT)),
+    (9 * S, names.OBJECT_POSE_TOPIC, pose_msg(PlanarPose(0.84, 0.09, 0.28))),
+    (10 * S, names.EXECUTOR_STATUS_TOPIC,
+     status_msg(ExecutorState.SUCCEEDED, pokes=2, replans=1, planning=0.75, execution=2.5,
+                error=0.012, yaw_error=0.03)),
+]
+"""A short s1 run with one replan, after the end of an earlier goal."""
+EXECUTOR_PARAMETERS = {'replan_position_m': 0.05, 'replan_yaw_deg': 10.0, 'max_replans': 5}
+STARTED = datetime(2025, 1, 1, 12, 0, tzinfo=timezone.utc)
+
+
+def write_bag(bag_dir: Path, metadata: dict[str, str]) -> Path:
+    """The TIMELINE as a bag written with BagWriter, with `metadata` as its custom_data."""
     with BagWriter(bag_dir) as bag:
-        for topic in dict.fromkeys(topic for _, topic, _ in timeline):
+        for topic in dict.fromkeys(topic for _, topic, _ in TIMELINE):
             bag.add_topic(topic, message_type_name(TOPIC_TYPES[topic]))
-        for t, topic, msg in timeline:
+        for t, topic, msg in TIMELINE:
             bag.write(topic, t, serialize_message(msg))
+        for key, value in metadata.items():
+            bag.set_metadata(key, value)
     return bag_dir
 
 
+@pytest.fixture
+def run_bag(tmp_path):
+    """The run's bag as recorder_node writes it: with the scenario and the nodes' parameters,
+    in a directory whose name says nothing."""
+    return write_bag(tmp_path / 'my_run', {
+        **recording_metadata(STARTED), **scenario_metadata('s1'),
+        **parameters_metadata('/executor_node', EXECUTOR_PARAMETERS),
+        **parameters_metadata('/sim_bridge_node', {'scenario': 's1'})})
+
+
+@pytest.fixture
+def old_bag(tmp_path):
+    """The run's bag as the recorder wrote it before it stored metadata, named by the demo."""
+    return write_bag(tmp_path / '20250101-120000-s1', {})
+
+
 @pytest.mark.unit
-def test_read_run_decodes_plans_graphs_replans_and_outcome(run_bag):
+def test_read_run_decodes_plans_graphs_replans_pokes_outcome_and_metadata(run_bag):
     record = run_report.read_run(run_bag)
     assert xy_yaw(record.goal) == pytest.approx(xy_yaw(GOAL))
     assert [p for _, p in record.object_poses][-1] == record.final_pose
@@ -283,45 +401,95 @@ def test_read_run_decodes_plans_graphs_replans_and_outcome(run_bag):
     assert (o.state, o.pokes_executed, o.replans) == ('SUCCEEDED', 2, 1)
     assert o.task_time_s == pytest.approx(3.25) and o.position_error_m == pytest.approx(0.012)
     assert record.topic_counts[names.OBJECT_POSE_TOPIC] == 3
-    assert record.topic_counts[names.EXECUTOR_STATUS_TOPIC] == 4
+    assert record.topic_counts[names.EXECUTOR_STATUS_TOPIC] == 6
+    # Per poke of the last goal: errors after it, planning before it, its execution.
+    first, second = record.pokes
+    assert (first.number, first.replanned, second.number, second.replanned) == \
+        (1, True, 2, False)
+    assert (first.position_error_m, first.yaw_error_rad) == pytest.approx((0.07, 0.1))
+    assert (second.position_error_m, second.yaw_error_rad) == pytest.approx((0.012, 0.03))
+    assert (first.planning_time_s, first.execution_time_s) == pytest.approx((0.5, 1.0))
+    assert (second.planning_time_s, second.execution_time_s) == pytest.approx((0.25, 1.5))
+    assert record.metadata.parameters['/executor_node'] == EXECUTOR_PARAMETERS
+    assert record.metadata.parameter('replan_position_m') == 0.05
+    assert record.metadata.recording_started == '2025-01-01T12:00:00.000+00:00'
 
     lines = run_report.summary_lines(record)
     assert 'outcome: SUCCEEDED (succeeded for the test)' in lines
     assert 'pokes executed: 2' in lines and 'replans: 1' in lines
     assert 'task time: 3.250 s (planning + execution)' in lines
     assert 'position error: 0.0120 m' in lines
+    assert '  poke 1: 0.0700 m, 0.1000 rad; 0.500 s, 1.000 s, then replanned' in lines
+    assert '  poke 2: 0.0120 m, 0.0300 rad; 0.250 s, 1.500 s' in lines
+    assert 'parameters stored: /executor_node, /sim_bridge_node' in lines
     assert f'  {names.PLANNER_GRAPH_TOPIC}: 3' in lines
 
 
+def png_size(path: Path) -> tuple[int, int]:
+    """Width and height in pixels, from the PNG's header."""
+    data = path.read_bytes()
+    assert data[:8] == b'\x89PNG\r\n\x1a\n'
+    return struct.unpack('>II', data[16:24])
+
+
 @pytest.mark.unit
-def test_draw_run_writes_a_png(run_bag, tmp_path):
+def test_draw_run_draws_the_top_view_with_the_per_poke_panels_beside_it(run_bag, tmp_path):
     out = run_report.draw_run(run_report.read_run(run_bag), load_scenario('s1'),
                               tmp_path / 'picture.png')
-    assert out.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    width, height = png_size(out)
+    assert (width, height) == (1350, 700)  # 900 x 700 px of top view, 450 px of panels
 
 
 @pytest.mark.unit
-def test_main_prints_the_summary_and_writes_the_picture_next_to_the_bag(run_bag, capsys):
-    assert run_report.main([str(run_bag)]) == 0  # scenario s1 from the directory name
-    assert 'outcome: SUCCEEDED' in capsys.readouterr().out
-    assert run_bag.with_name(run_bag.name + '.png').stat().st_size > 0
+def test_main_needs_nothing_but_the_bag(run_bag, capsys):
+    assert run_report.main([str(run_bag)]) == 0  # the scenario stored in the bag
+    out = capsys.readouterr().out
+    assert 'scenario: s1 (stored in the bag, recorded from ' in out
+    assert 'recorded: 2025-01-01T12:00:00.000+00:00 by poke_planner ' in out
+    assert 'outcome: SUCCEEDED' in out
+    assert png_size(run_bag.with_name(run_bag.name + '.png'))[0] > 0
 
 
 @pytest.mark.unit
-@pytest.mark.parametrize('case', ['missing', 'not_a_bag', 'corrupt', 'unnamed'])
-def test_main_rejects_bad_input_with_exit_code_2(tmp_path, run_bag, capsys, case):
+def test_main_reads_an_older_bag_by_its_name_and_says_so(old_bag, capsys):
+    assert run_report.main([str(old_bag)]) == 0
+    out = capsys.readouterr().out
+    assert ("scenario: s1 (the bag stores no scenario (an older recorder's bag): 's1' from its "
+            'directory name)') in out
+    assert png_size(old_bag.with_name(old_bag.name + '.png'))[0] > 0
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize('case', ['missing', 'not_a_bag', 'corrupt', 'truncated', 'unnamed',
+                                  'bad_scenario', 'bad_parameters', 'unparsable_parameters'])
+def test_main_rejects_bad_input_with_exit_code_2(tmp_path, old_bag, capsys, case):
     (tmp_path / 'empty').mkdir()
-    if case == 'corrupt':
-        (run_bag / 'metadata.yaml').write_text('rosbag2_bagfile_information: [')
     bag_dir = {'missing': tmp_path / 'nothing-here', 'not_a_bag': tmp_path / 'empty',
-               'corrupt': run_bag, 'unnamed': tmp_path / 'my_run'}[case]
-    if case == 'unnamed':
-        run_bag.rename(bag_dir)
+               'unnamed': tmp_path / 'my_run'}.get(case, old_bag)
+    if case == 'corrupt':
+        (old_bag / 'metadata.yaml').write_text('rosbag2_bagfile_information: [')
+    elif case == 'truncated':
+        mcap = old_bag / f'{old_bag.name}.mcap'
+        mcap.write_bytes(mcap.read_bytes()[:-100])
+    elif case == 'unnamed':
+        old_bag.rename(bag_dir)
+    elif case in ('bad_scenario', 'bad_parameters', 'unparsable_parameters'):
+        key, text = {'bad_scenario': (SCENARIO_KEY, 'name: s1\ntable: ['),
+                     'bad_parameters': (parameters_key('/executor_node'), '[1, 2]'),
+                     'unparsable_parameters': (parameters_key('/executor_node'), 'no: [yaml'),
+                     }[case]
+        bag_dir = write_bag(tmp_path / case, {key: text})
     with pytest.raises(SystemExit) as exit_info:
         run_report.main([str(bag_dir)])
     assert exit_info.value.code == 2
     err = capsys.readouterr().err
     expected = {'missing': 'does not exist', 'not_a_bag': 'has no metadata.yaml',
                 'corrupt': 'is not a readable rosbag2 bag',
-                'unnamed': 'cannot tell the scenario'}[case]
+                'truncated': 'is not a readable rosbag2 bag',
+                'unnamed': 'cannot tell the scenario: the bag stores none',
+                'bad_scenario': '(custom_data pokerrt.scenario): invalid YAML',
+                'bad_parameters': 'is not a parameter file of /executor_node',
+                'unparsable_parameters':
+                    "custom_data 'pokerrt.parameters/executor_node' is not YAML",
+                }[case]
     assert expected in err and 'Traceback' not in err

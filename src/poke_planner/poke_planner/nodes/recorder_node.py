@@ -6,15 +6,24 @@
 ros2bag is not on PyPI, so this node stands in for `ros2 bag record`. It subscribes to each
 topic with `raw=True` — the callback gets the CDR bytes as they arrived, nothing is
 deserialized and serialized again — using the topic's contract QoS, so latched topics
-(transient local) also deliver the message published before the recorder started. Each
-message is written with its receive time. The bag is closed (index and metadata.yaml
-written) on Ctrl-C and on SIGTERM alike; see `main`.
+(transient local) also deliver the message published before the recorder started; /rosout
+too, whose publishers keep each node's last 10 s of log lines. Each message is written with
+its receive time. The bag is closed (index and metadata.yaml written) on Ctrl-C and on
+SIGTERM alike; see `main`.
+
+So that a bag explains itself (`recording.run_metadata`), its metadata gets the project's
+version and the start time at once, and every node of `nodes` its parameters as soon as
+that node has appeared and answered on its parameter services (`ParameterSnapshot`); the
+`scenario` parameter of `scenario_node` names the scenario file whose text is stored.
+Like every node, the recorder reports its health on /diagnostics: `recording`, the bag, the
+nodes whose parameters it holds (`parameters_of`), the scenario and the messages written.
 """
 from __future__ import annotations
 
 import copy
 import signal
 from dataclasses import dataclass
+from datetime import datetime, timezone
 from functools import partial
 from pathlib import Path
 
@@ -28,26 +37,42 @@ from rosbags.interfaces import (
 )
 
 from poke_interfaces_py import names
+from poke_interfaces_py.domain import Level
+from poke_interfaces_py.health import HealthPublisher
 from poke_interfaces_py.parameters import declare_settings
 from poke_interfaces_py.qos import qos_for
+from poke_interfaces_py.scenario_loader import ScenarioError
 from poke_interfaces_py.settings import SettingError, setting
 from poke_interfaces_py.spinning import run_node
+from poke_planner.nodes.parameter_snapshot import ParameterSnapshot, Values
 from poke_planner.recording.bag_writer import BagWriter, BagWriterError
+from poke_planner.recording.run_metadata import (
+    parameters_metadata, recording_metadata, scenario_metadata,
+)
 from poke_planner.recording.topics import TOPIC_TYPES, message_type_name
 
 NODE_NAME = 'recorder_node'
 
 RECORDING_DEPTH = 100
 """Subscription queue depth: the recorder must not drop a burst while it writes."""
+POLL_S = 0.2
+"""How often the parameter services of the nodes not read yet are looked for."""
+SIM_BRIDGE_NODE = 'sim_bridge_node'
+"""The node that runs the scenario, so the one whose `scenario` parameter names its file."""
+STACK_NODES = [SIM_BRIDGE_NODE, 'planner_node', 'executor_node']
 
 
 @dataclass(frozen=True)
 class RecorderParameters:
-    """Where to record and what (both read-only)."""
+    """Where to record, what, and whose parameters go into the bag's metadata (read-only)."""
 
     output: str = setting('', 'bag directory to create; must not exist yet')
     topics: list[str] = setting(list(names.TOPICS),
                                 'topics to record (default: every topic of the stack)')
+    nodes: list[str] = setting(STACK_NODES, "nodes whose parameters the bag's metadata stores, "
+                               'read through their parameter services when they appear')
+    scenario_node: str = setting(SIM_BRIDGE_NODE, "node of 'nodes' whose 'scenario' parameter "
+                                 "names the scenario file the bag's metadata stores ('': none)")
 
 
 def offered_qos(profile: QoSProfile) -> Qos:
@@ -78,8 +103,8 @@ class RecorderNode(Node):
                  parameter_overrides: list[Parameter] | None = None) -> None:
         super().__init__(NODE_NAME, context=context, parameter_overrides=parameter_overrides)
         try:
-            output, topics = self._read_parameters()
-            self.bag = BagWriter(Path(output))
+            parameters = self._read_parameters()
+            self.bag = BagWriter(Path(parameters.output))
         except BagWriterError as exc:
             super().destroy_node()
             raise SettingError(f"parameter 'output': {exc}") from None
@@ -87,15 +112,28 @@ class RecorderNode(Node):
             super().destroy_node()
             raise
         self._seen: set[str] = set()
-        for topic in topics:
+        for topic in parameters.topics:
             msg_type = TOPIC_TYPES[topic]
             self.bag.add_topic(topic, message_type_name(msg_type), [offered_qos(qos_for(topic))])
             self.create_subscription(msg_type, topic, partial(self._on_message, topic),
                                      recording_qos(topic), raw=True)
-        self.get_logger().info(f'recording {len(topics)} topics into {self.bag.path}')
+        self._store(recording_metadata(datetime.now(timezone.utc)))
+        self._snapshots = [ParameterSnapshot(self, node, self._on_parameters)
+                           for node in parameters.nodes]
+        self._scenario_node = (self.resolve_service_name(parameters.scenario_node,
+                                                         only_expand=True)
+                               if parameters.scenario_node else None)
+        self._scenario = ''
+        self._problem = ''
+        self._health = HealthPublisher(self, counters=lambda: {
+            'messages': sum(self.bag.counts().values())})
+        self._report_health()
+        self._poll_timer = self.create_timer(POLL_S, self._poll_parameters)
+        self.get_logger().info(f'recording {len(parameters.topics)} topics into {self.bag.path}')
 
-    def _read_parameters(self) -> tuple[str, list[str]]:
-        """The bag directory and the topics to record; SettingError if they make no recording."""
+    def _read_parameters(self) -> RecorderParameters:
+        """The recorder's parameters, topics deduplicated; SettingError if they make no
+        recording."""
         parameters: RecorderParameters = declare_settings(self, RecorderParameters)
         topics = list(dict.fromkeys(parameters.topics))
         if not parameters.output:
@@ -105,7 +143,51 @@ class RecorderNode(Node):
             raise SettingError(
                 f"parameter 'topics' must list topics of the stack, got {unknown or topics} "
                 f"(recordable: {', '.join(TOPIC_TYPES)})")
-        return parameters.output, topics
+        if parameters.scenario_node and parameters.scenario_node not in parameters.nodes:
+            raise SettingError(f"parameter 'scenario_node' must be one of 'nodes' "
+                               f"{parameters.nodes} or '', got {parameters.scenario_node!r}")
+        return RecorderParameters(output=parameters.output, topics=topics,
+                                  nodes=list(dict.fromkeys(parameters.nodes)),
+                                  scenario_node=parameters.scenario_node)
+
+    def _store(self, entries: dict[str, str]) -> None:
+        for key, value in entries.items():
+            self.bag.set_metadata(key, value)
+
+    def _poll_parameters(self) -> None:
+        for snapshot in self._snapshots:
+            snapshot.poll()
+        if all(snapshot.done for snapshot in self._snapshots):
+            self._poll_timer.cancel()
+
+    def _on_parameters(self, node: str, values: Values) -> None:
+        """A node's parameters have arrived: into the metadata, with the scenario they name."""
+        self._store(parameters_metadata(node, values))
+        self.get_logger().info(f'stored the {len(values)} parameters of {node}')
+        if node == self._scenario_node:
+            self._store_scenario(node, values.get('scenario'))
+        self._report_health()
+
+    def _store_scenario(self, node: str, source: object) -> None:
+        """Store the scenario file that `source`, the node's `scenario` parameter, names; or
+        say why not, in the log and the health."""
+        try:
+            if not isinstance(source, str):
+                raise ScenarioError(f'{node} has no string parameter scenario')
+            self._store(scenario_metadata(source))
+        except ScenarioError as exc:
+            self._problem = f'no scenario stored: {exc}'
+            self.get_logger().warning(self._problem)
+            return
+        self._scenario = source
+        self.get_logger().info(f'stored the scenario {source}')
+
+    def _report_health(self) -> None:
+        read = [s.name for s in self._snapshots if s.done]
+        self._health.update(Level.WARN if self._problem else Level.OK, 'recording',
+                            bag=self.bag.path, topics=len(self.bag.counts()),
+                            parameters_of=','.join(read), scenario=self._scenario,
+                            **({'problem': self._problem} if self._problem else {}))
 
     def _on_message(self, topic: str, data: bytes) -> None:
         if self.bag.write(topic, self.get_clock().now().nanoseconds, data) \

@@ -4,6 +4,11 @@ It wraps `rosbags.rosbag2.Writer` so the recorder node only hands over (topic, r
 CDR bytes) and never re-serialises anything. Message definitions and type hashes come from
 rosbags' ROS 2 Jazzy typestore, so any rosbag2 tool (and `rosbags.highlevel.AnyReader`) can
 read the bag. ROS-free on purpose: it is unit-tested without a ROS graph.
+
+`set_metadata` fills the bag's rosbag2 `custom_data` (string to string, bag version >= 6).
+rosbags writes it, when the bag is closed, into metadata.yaml and into the MCAP file's
+`rosbag2` Metadata record (key `serialized_metadata`: the same YAML, as rosbag2's own MCAP
+plugin writes it), so rosbag2 tools and plain MCAP readers both find it.
 """
 from __future__ import annotations
 
@@ -73,8 +78,19 @@ class BagWriter:
             self._counts[topic] += 1
             return True
 
+    def set_metadata(self, key: str, value: str) -> None:
+        """Store `value` under `key` in the bag's custom_data (the last value of a key wins)."""
+        with self._lock:
+            if self._writer is None:
+                raise BagWriterError(f'the bag {self.path} is closed')
+            try:
+                self._writer.set_custom_data(key, value)
+            except WriterError as exc:
+                raise BagWriterError(f'custom_data {key!r}: {exc}') from None
+
     def close(self) -> bool:
-        """Finish the bag (index, metadata.yaml); True for the call that actually closed it."""
+        """Finish the bag (index, metadata.yaml, custom_data); True for the call that actually
+        closed it."""
         with self._lock:
             writer, self._writer = self._writer, None
             if writer is None:

@@ -9,7 +9,8 @@ Creates `<runs-dir>/<YYYYmmdd-HHMMSS>-<scenario>/`, starts recorder_node (bag in
 sim_bridge_node, planner_node and executor_node from the installed executables (node logs
 in `logs/`), sends the scenario's goal, prints progress until the executor reaches a
 terminal state or the timeout, stops the stack (recorder first, so the bag is closed),
-prints the run report's summary, draws `report.png` and prints the result. Exit code 0 if
+prints the run report's summary, draws `report.png` (both from the bag alone, as
+`run_report` does) and prints the result. Exit code 0 if
 the goal SUCCEEDED, else 1. Ctrl-C or SIGTERM stops the stack the same clean way.
 """
 from __future__ import annotations
@@ -23,7 +24,7 @@ from pathlib import Path
 from poke_interfaces_py.scenario import Scenario
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.validation import ContractError
-from poke_planner.recording.run_report import RunReportError, draw_run, read_run, summary_lines
+from poke_planner.recording.run_report import RunReportError, report
 from poke_planner.tools.stack_client import StackError
 from poke_planner.tools.stack_session import (
     GoalOutcome, interrupt_on_sigterm, run_goal, running_stack,
@@ -41,15 +42,14 @@ def make_run_dir(runs_dir: Path, scenario: Scenario) -> Path:
     return run_dir
 
 
-def report_run(run_dir: Path, scenario: Scenario) -> bool:
+def report_run(run_dir: Path) -> bool:
     """Print the bag's summary and draw `report.png`; False if the bag cannot be read."""
     try:
-        record = read_run(run_dir / 'bag')
+        lines = report(run_dir / 'bag', run_dir / 'report.png')
     except RunReportError as exc:
         say(f'no report: {exc}')
         return False
-    say('\n'.join(summary_lines(record)))
-    say(f'picture: {draw_run(record, scenario, run_dir / "report.png")}')
+    say('\n'.join(lines))
     return True
 
 
@@ -84,7 +84,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (StackError, ContractError) as exc:
         say(f'error: {exc}')
     try:
-        report_run(run_dir, scenario)
+        report_run(run_dir)
     except KeyboardInterrupt:  # the stack is down and the bag closed: just stop here
         say('interrupted: report skipped')
         return 1

@@ -378,6 +378,10 @@ def readiness_checks(client: StackClient) -> dict[str, Callable[[], bool]]:
         checks['the sim bridge matched with this client'] = lambda: (
             client.strike_pub.get_subscription_count() > 0
             and client.subscriptions[STRIKE_STATUS_TOPIC].get_publisher_count() > 0)
+    if RECORDER in running:
+        stored = [name for name in (SIM_BRIDGE, PLANNER, EXECUTOR) if name in running]
+        checks[f"the parameters of {', '.join(stored) or 'no node'} in the recorder's bag"] = \
+            lambda: recorder_stored(client, stored)
     if EXECUTOR in running:
         subscribers = 2 if RECORDER in running else 1
         checks['an executor status'] = lambda: bool(client.statuses)
@@ -385,3 +389,10 @@ def readiness_checks(client: StackClient) -> dict[str, Callable[[], bool]]:
             lambda: client.goal_pub.get_subscription_count() >= subscribers
         checks[f'the {EXECUTOR_CANCEL_SERVICE} service'] = client.cancel_client.service_is_ready
     return checks
+
+
+def recorder_stored(client: StackClient, nodes: list[str]) -> bool:
+    """Whether the recorder's latest health says its bag holds the parameters of `nodes`."""
+    health = client.health_of(RECORDER)
+    stored = health[-1].values.get('parameters_of', '').split(',') if health else []
+    return bool(health) and all(f'/{name}' in stored for name in nodes)

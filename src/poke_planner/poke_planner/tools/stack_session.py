@@ -3,8 +3,10 @@
 `running_stack` starts the installed nodes of a scenario as separate processes (through
 `launcher.Stack`, in their own DDS domain): optionally recorder_node first, so the bag holds
 the whole run, then sim_bridge_node, planner_node and executor_node with their parameter
-files from config/. It yields the stack's `StackClient` once the stack is up and, on the way
-out, stops the recorder first (SIGINT, so the bag is closed) and then the other nodes.
+files from config/. It yields the stack's `StackClient` once the stack is up (with a
+recorder: once the recorder's health says its bag holds every node's parameters, and so the
+scenario) and, on the way out, stops the recorder first (SIGINT, so the bag is closed) and
+then the other nodes.
 
 `run_goal` publishes a scenario's goal on /poke/goal, reports progress as the executor's
 status about that goal changes (plus a heartbeat), and returns the outcome once the executor
