@@ -22,6 +22,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from rclpy.duration import Duration
+
 from poke_interfaces_py.conversions import float_value, int_value
 from poke_interfaces_py.domain import ExecutorState, Status
 from poke_interfaces_py.names import EXECUTOR_STATUS_TOPIC, GOAL_TOPIC
@@ -37,8 +39,12 @@ from poke_planner.tools.stack_client import (
 Report = Callable[[str], None]
 
 GOAL_RETRY_S = 3.0
-"""A goal the executor has not answered within this long is sent again: a volatile sample
-published right after discovery can miss a reader that has not matched it on its side yet."""
+"""A goal the executor has not answered within this long is sent again if a reader has not
+acknowledged it: a volatile sample published right after discovery can miss a reader that
+has not matched it on its side yet. One that arrived is not sent again, since every goal
+preempts the one before: the executor says nothing about a goal until it has started it, and
+its first goal waits for its object estimator (its first status came 14 s late in a fresh
+clone on a loaded machine, and the copies sent meanwhile canceled the goal)."""
 HEARTBEAT_S = 5.0
 TIMED_OUT = 'TIMEOUT'
 """`GoalOutcome.state` when no terminal executor state arrived in time."""
@@ -196,7 +202,7 @@ def run_goal(client: StackClient, timeout: float, report: Report) -> GoalOutcome
 
     Progress goes to `report`: a line per executor status change about this goal, a
     heartbeat every HEARTBEAT_S without one. A goal the executor has not answered within
-    GOAL_RETRY_S is sent again.
+    GOAL_RETRY_S, and that a reader has not acknowledged, is sent again.
     """
     start = time.monotonic()
     deadline = start + timeout
@@ -218,7 +224,8 @@ def run_goal(client: StackClient, timeout: float, report: Report) -> GoalOutcome
                 return GoalOutcome.from_status(status, now - start, about,
                                                client.strike_statuses[strike_mark:])
         reported = len(about)
-        if latest is None and now - sent >= GOAL_RETRY_S:
+        if latest is None and now - sent >= GOAL_RETRY_S \
+                and not client.goal_pub.wait_for_all_acked(Duration()):  # at once, no wait
             client.goal_pub.publish(msg)
             report('no answer from the executor yet: goal sent again')
             sent = last_line = now
