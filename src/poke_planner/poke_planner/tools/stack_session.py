@@ -3,8 +3,10 @@
 `running_stack` starts the installed nodes of a scenario as separate processes (through
 `launcher.Stack`, in their own DDS domain): optionally recorder_node first, so the bag holds
 the whole run, then sim_bridge_node, planner_node and executor_node with their parameter
-files from config/. It yields the stack's `StackClient` once the stack is up and, on the way
-out, stops the recorder first (SIGINT, so the bag is closed) and then the other nodes.
+files from config/. It yields the stack's `StackClient` once the stack is up (with a
+recorder: once the recorder's health says its bag holds every node's parameters, and so the
+scenario) and, on the way out, stops the recorder first (SIGINT, so the bag is closed) and
+then the other nodes.
 
 `run_goal` publishes a scenario's goal on /poke/goal, reports progress as the executor's
 status about that goal changes (plus a heartbeat), and returns the outcome once the executor
@@ -19,6 +21,8 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
+
+from rclpy.duration import Duration
 
 from poke_interfaces_py.conversions import float_value, int_value
 from poke_interfaces_py.domain import ExecutorState, Status
@@ -35,8 +39,12 @@ from poke_planner.tools.stack_client import (
 Report = Callable[[str], None]
 
 GOAL_RETRY_S = 3.0
-"""A goal the executor has not answered within this long is sent again: a volatile sample
-published right after discovery can miss a reader that has not matched it on its side yet."""
+"""A goal the executor has not answered within this long is sent again if a reader has not
+acknowledged it: a volatile sample published right after discovery can miss a reader that
+has not matched it on its side yet. One that arrived is not sent again, since every goal
+preempts the one before: the executor says nothing about a goal until it has started it, and
+its first goal waits for its object estimator (its first status came 14 s late in a fresh
+clone on a loaded machine, and the copies sent meanwhile canceled the goal)."""
 HEARTBEAT_S = 5.0
 TIMED_OUT = 'TIMEOUT'
 """`GoalOutcome.state` when no terminal executor state arrived in time."""
@@ -200,7 +208,7 @@ def run_goal(client: StackClient, timeout: float, report: Report) -> GoalOutcome
 
     Progress goes to `report`: a line per executor status change about this goal, a
     heartbeat every HEARTBEAT_S without one. A goal the executor has not answered within
-    GOAL_RETRY_S is sent again.
+    GOAL_RETRY_S, and that a reader has not acknowledged, is sent again.
     """
     start = time.monotonic()
     deadline = start + timeout
@@ -222,7 +230,8 @@ def run_goal(client: StackClient, timeout: float, report: Report) -> GoalOutcome
                 return GoalOutcome.from_status(status, now - start, about,
                                                client.strike_statuses[strike_mark:])
         reported = len(about)
-        if latest is None and now - sent >= GOAL_RETRY_S:
+        if latest is None and now - sent >= GOAL_RETRY_S \
+                and not client.goal_pub.wait_for_all_acked(Duration()):  # at once, no wait
             client.goal_pub.publish(msg)
             report('no answer from the executor yet: goal sent again')
             sent = last_line = now
