@@ -5,6 +5,7 @@ PYTHON ?= python3
 VENV := .venv
 VPY := $(VENV)/bin/python
 DEPS_STAMP := $(VENV)/.deps-installed
+OMPL_STAMP := $(VENV)/.ompl-installed
 BUILD_STAMP := install/.build-stamp
 SOURCES := $(shell find src -type f -not -path '*/__pycache__/*' 2>/dev/null)
 # Source the venv and the colcon overlay, the way a user's shell would.
@@ -26,6 +27,15 @@ $(DEPS_STAMP): requirements.txt constraints.txt
 	$(VPY) -m pip install --disable-pip-version-check -q -r requirements.txt -c constraints.txt
 	touch $@
 
+# The optional OMPL extra (requirements-ompl.txt: OMPL's control planners, ompl_*), which the
+# tests and the planner benchmark install; the demo and the nodes do not need it.
+.PHONY: venv-ompl
+venv-ompl: $(OMPL_STAMP)
+
+$(OMPL_STAMP): $(DEPS_STAMP) requirements-ompl.txt
+	$(VPY) -m pip install --disable-pip-version-check -q -r requirements-ompl.txt -c constraints.txt
+	touch $@
+
 build: $(BUILD_STAMP)
 
 $(BUILD_STAMP): $(DEPS_STAMP) $(SOURCES) colcon.meta
@@ -33,7 +43,7 @@ $(BUILD_STAMP): $(DEPS_STAMP) $(SOURCES) colcon.meta
 		--build-base build --install-base install --event-handlers console_cohesion- summary-
 	touch $@
 
-test: build
+test: build $(OMPL_STAMP)
 	$(RUN) ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST python -m pytest
 
 scenes: build
@@ -51,7 +61,7 @@ bench-sim: build
 clean:
 	rm -rf build install log
 
-bench-planner: build
+bench-planner: build $(OMPL_STAMP)
 	$(RUN) python -m poke_planner.tools.planner_benchmark --trials $(TRIALS) --scenarios $(SCENARIOS) --planners $(PLANNERS)
 
 # One plan on 1 and on 2 rollout workers, seed by seed: SEEDS=5 per scenario unless given.

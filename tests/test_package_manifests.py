@@ -23,6 +23,10 @@ ROSDEP_KEYS = {
 }
 """rosdep keys of the Python modules that are not ROS packages (rosdep's python.yaml)."""
 
+OPTIONAL_EXTRAS = {'ompl'}
+"""Modules the code imports only where they are installed: OMPL's planners (ompl_*), from
+requirements-ompl.txt. No node needs them and no rosdep key installs the PyPI wheel."""
+
 
 def imported_top_modules(paths: list[Path]) -> set[str]:
     """Top-level names of every absolute import in `paths`."""
@@ -38,10 +42,11 @@ def imported_top_modules(paths: list[Path]) -> set[str]:
 
 def dependency_keys(modules: set[str], package: str) -> set[str]:
     """The package.xml keys that provide `modules` (the standard library, the package
-    itself and its test helper modules need none; a ROS package's key is its module's name)."""
+    itself, its test helper modules and the optional extras need none; a ROS package's key is
+    its module's name)."""
     local = {package, '__future__'} | {path.stem for path in modules_of_tests(package)}
     outside = {name for name in modules if name not in sys.stdlib_module_names
-               and name not in local}
+               and name not in local | OPTIONAL_EXTRAS}
     return {ROSDEP_KEYS.get(name, name) for name in outside}
 
 

@@ -34,6 +34,12 @@ class Planner(abc.ABC):
 
     name = ''
 
+    @classmethod
+    def unavailable(cls) -> str | None:
+        """Why this planner cannot be built here (an optional package it needs is not
+        installed), or None: it can."""
+        return None
+
     def __init__(self, scenario: Scenario, propagators: PropagatorFactory,
                  settings: PlannerSettings = PlannerSettings()) -> None:
         self.scenario = scenario

@@ -15,10 +15,11 @@ from collections.abc import Callable
 import numpy as np
 
 from poke_interfaces_py.domain import PlanarPose, PlanResult, PokeAction
-from poke_interfaces_py.geometry import distance, make_poke
-from poke_interfaces_py.outcome import Infeasibility
+from poke_interfaces_py.geometry import distance
 from poke_interfaces_py.scenario import Scenario
-from poke_planner.planning.actions import candidate_contacts, sample_speeds
+from poke_planner.planning.actions import (
+    candidate_contacts, feasible_strikes, sample_speeds,
+)
 from poke_planner.planning.base import Planner
 from poke_planner.planning.models.hand_clearance import HandClearance
 from poke_planner.planning.problem import PlanningProblem, PlanningResult, PlanningStats, Termination
@@ -98,22 +99,12 @@ class PokeRRT(Planner):
                           rng: np.random.Generator) -> list[PokeAction]:
         """Cone-filtered contact points with speeds drawn within their feasible range; contacts
         whose hand is predicted to hit an obstacle (`HandClearance`) skip the IK check."""
-        settings, height = self.settings, self.scenario.object.half_height
-        probes = [make_poke(point, normal, 1.0, settings.d_extend, height) for point, normal in
-                  candidate_contacts(pose, target, self.scenario.object.size, settings, rng)]
-        if probes:  # one vectorised hand test for the whole batch
-            blocked = self.hand_clearance.blocked(
-                [probe.striking_point[0] for probe in probes],
-                [probe.striking_point[1] for probe in probes],
-                [probe.direction_yaw for probe in probes])
-            probes = [probe for probe, hit in zip(probes, blocked) if not hit]
-        actions = []
-        for probe, limit in zip(probes, self.rollouts.max_speeds([(pose, p) for p in probes])):
-            if isinstance(limit, Infeasibility):
-                continue
-            actions += [dataclasses.replace(probe, speed=speed)
-                        for speed in sample_speeds(limit, settings, rng)]
-        return actions
+        settings, object_ = self.settings, self.scenario.object
+        contacts = candidate_contacts(pose, target, object_.size, settings, rng)
+        strikes = feasible_strikes(pose, contacts, object_.half_height, settings.d_extend,
+                                   self.hand_clearance, self.rollouts)
+        return [dataclasses.replace(probe, speed=speed) for probe, limit in strikes
+                for speed in sample_speeds(limit, settings, rng)]
 
     def sampler(self, problem: PlanningProblem, rng: np.random.Generator,
                 goal_bias: float) -> ConfigurationSampler:

@@ -3,6 +3,10 @@
     make bench-planner TRIALS=20 SCENARIOS=s1,s3,random:50 PLANNERS=pokerrt,informed_pokerrt
     python -m poke_planner.tools.planner_benchmark --trials 20 --scenarios s1,random:50:7
 
+`--planners` takes the registry's names; OMPL's (ompl_rrt, ompl_kpiece1, ompl_est) need the
+optional extra of requirements-ompl.txt, which `make bench-planner` installs. A name that is
+unknown or cannot be built here stops the sweep before it starts, saying why.
+
 Trials run on worker processes (both cores by default; `--workers 1` runs them in this
 process, where a planner may start rollout workers of its own). A trial's planning time is
 the request's: each planner builds its object models first (`Planner.prepare`: informed PokeRRT's
@@ -35,7 +39,7 @@ import yaml
 
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.settings import SettingError, setting_specs
-from poke_planner.planning import Planner, make_planner
+from poke_planner.planning import Planner, check_planner, make_planner
 from poke_planner.planning.plan_check import replay_plan
 from poke_planner.planning.problem import PlanningProblem
 from poke_planner.planning.settings import PlannerSettings
@@ -239,6 +243,11 @@ def main(argv: list[str] | None = None) -> int:
     except (SettingError, ValueError) as exc:
         parser.error(str(exc))
     planners = args.planners.split(',')
+    for planner in planners:
+        try:
+            check_planner(planner)
+        except ValueError as exc:  # unknown, or an optional package it needs is missing
+            parser.error(str(exc))
     names = args.scenarios.split(',')
     try:
         paths = random_scenarios.expand(names, args.csv.parent / 'scenarios')
