@@ -85,7 +85,8 @@ def test_the_planner_parameter_offers_the_registrys_planners(context):
     finally:
         node.destroy_node()
     with pytest.raises(SettingError, match="unknown planner 'rrt'; choose one of "
-                                           'informed_pokerrt, pokerrt, pokerrt_star'):
+                                           'informed_pokerrt, ompl_est, ompl_kpiece1, '
+                                           'ompl_rrt, pokerrt, pokerrt_star'):
         build(PlannerNode, context, planner='rrt')
 
 

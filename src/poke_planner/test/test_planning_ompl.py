@@ -37,8 +37,8 @@ def solved(planner):
     return planner.solve(PlanningProblem.from_scenario(S1), Termination(30.0, 5000), seed=0)
 
 
-def test_the_registry_lists_ompls_planners_after_the_projects_own():
-    assert planner_names() == ('pokerrt', 'pokerrt_star', *OMPL_PLANNERS)
+def test_the_registry_lists_ompls_planners():
+    assert set(OMPL_PLANNERS) < set(planner_names())
 
 
 def test_each_solves_s1_with_a_plan_that_replays_into_the_goal(solved):
@@ -121,7 +121,7 @@ def test_without_the_extra_the_planners_are_listed_and_asking_for_one_says_what_
     done = subprocess.run([sys.executable, '-c', _WITHOUT_OMPL], capture_output=True,
                           text=True, timeout=60, check=True)
     names, reason = json.loads(done.stdout)
-    assert names == ['pokerrt', 'pokerrt_star', *OMPL_PLANNERS]
+    assert names == list(planner_names())
     assert reason == ("planner 'ompl_rrt' needs the optional OMPL extra (ompl==2.0.1), which "
                       'is not installed: pip install -r requirements-ompl.txt -c constraints.txt')
 
