@@ -73,6 +73,20 @@ class DisturbanceSettings:
         check_settings(self)
 
 
+DISTURBANCES = {
+    'full': {'friction_field': 0.1, 'friction_field_length_m': 0.2, 'pose_latency_s': 0.05},
+    'basic': {},
+}
+"""The benchmarks' disturbances by name: departures from the default settings (`full`: the
+per-run draws and tracker noise, plus a friction field of +-10 % over 20 cm and 50 ms of
+tracker latency; `basic`: the per-run draws and the noise only)."""
+
+
+def disturbance_settings(name: str, seed: int) -> DisturbanceSettings:
+    """The enabled disturbance called `name` (a key of DISTURBANCES), seeded with `seed`."""
+    return DisturbanceSettings(enabled=True, seed=seed, **DISTURBANCES[name])
+
+
 def generators(settings: DisturbanceSettings) -> tuple[np.random.Generator, np.random.Generator]:
     """Independent generators (per-run draws, pose noise) seeded from `settings.seed`.
 

@@ -32,6 +32,25 @@ def find_install_dir() -> Path:
     return Path.cwd() / 'install'
 
 
+def params_file(package: str, name: str) -> Path:
+    """<name>.yaml of `package`: its installed share/<package>/config copy, else the one in
+    the source tree (src/<package>/config, next to the install/ directory in use or under the
+    current directory); FileNotFoundError naming where it looked."""
+    candidates = []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        candidates.append(Path(get_package_share_directory(package)) / 'config')
+    except (ImportError, LookupError, ValueError):
+        pass
+    candidates += [root / 'src' / package / 'config' for root in (find_install_dir().parent,
+                                                                   Path.cwd())]
+    for directory in candidates:
+        if (directory / f'{name}.yaml').is_file():
+            return directory / f'{name}.yaml'
+    raise FileNotFoundError(f"no {name}.yaml in {', '.join(map(str, candidates))}: build and "
+                            'source the workspace, or run from its top directory')
+
+
 def executable_path(install_dir: Path, package: str, executable: str) -> Path:
     path = install_dir / package / 'lib' / package / executable
     if not path.exists():

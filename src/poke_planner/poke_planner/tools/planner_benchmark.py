@@ -21,13 +21,12 @@ scenarios that no planner solved.
 from __future__ import annotations
 
 import argparse
-import csv
 import multiprocessing
 import statistics
 import sys
 import time
 import traceback
-from dataclasses import astuple, dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -40,16 +39,37 @@ from poke_planner.planning.plan_check import replay_plan
 from poke_planner.planning.problem import PlanningProblem
 from poke_planner.planning.settings import PlannerSettings
 from poke_planner.tools import random_scenarios
+from poke_planner.tools.trial_csv import TrialWriter, read_trials
 from poke_sim_bridge.propagator import SimPropagator
 
-# SPEC §8: mean task time (s) and mean pokes of the published results, per scenario.
-PAPER_TASK_TIME = {
+PaperRow = tuple[float | None, ...]
+"""One value per scenario S1..S6; None where the planner cannot do the task (the paper's N/A)."""
+
+# SPEC §8: mean task time (s) and mean pokes of the published results, per scenario. The
+# low-impulse rows are the journal's (the workshop paper's source keeps them commented out).
+PAPER_TASK_TIME: dict[str, PaperRow] = {
     'pokerrt': (49.69, 196.54, 167.55, 64.14, 116.35, 171.77),
     'pokerrt_star': (46.43, 212.74, 232.42, 70.47, 132.62, 130.01),
+    'low_impulse_pokerrt': (123.71, 328.66, 322.28, 135.80, None, None),
+    'low_impulse_pokerrt_star': (169.87, 378.90, 346.70, 165.91, None, None),
 }
-PAPER_POKES = {
+PAPER_POKES: dict[str, PaperRow] = {
     'pokerrt': (6.10, 8.21, 7.94, 6.77, 4.56, 8.17),
     'pokerrt_star': (3.93, 4.62, 4.49, 4.76, 3.71, 3.65),
+}
+# Table I's spreads: standard deviation of the task time per scenario, and the success rate
+# averaged over S1-S6 with its standard deviation across the scenarios.
+PAPER_TASK_TIME_STD: dict[str, PaperRow] = {
+    'pokerrt': (21.11, 124.61, 138.63, 52.45, 89.72, 103.21),
+    'pokerrt_star': (21.67, 100.01, 118.63, 38.82, 98.27, 84.05),
+    'low_impulse_pokerrt': (36.72, 107.18, 138.05, 32.91, None, None),
+    'low_impulse_pokerrt_star': (71.28, 122.21, 111.71, 44.87, None, None),
+}
+PAPER_SUCCESS: dict[str, tuple[float, float]] = {
+    'pokerrt': (0.88, 0.31),
+    'pokerrt_star': (0.87, 0.31),
+    'low_impulse_pokerrt': (0.63, 0.18),
+    'low_impulse_pokerrt_star': (0.53, 0.28),
 }
 ERROR = 'ERROR'
 """`Trial.status` of a trial that raised instead of answering."""
@@ -75,12 +95,6 @@ class Trial:
     def key(self) -> tuple[str, str, int, float, str]:
         return (self.planner, self.scenario, self.seed, self.budget_s, self.settings)
 
-    @classmethod
-    def from_row(cls, row: dict[str, str]) -> Trial:
-        kinds = {f.name: f.type for f in fields(cls)}
-        convert = {'int': int, 'float': float, 'bool': lambda text: text == 'True', 'str': str}
-        return cls(**{name: convert[kinds[name]](text) for name, text in row.items()})
-
 
 _planners: dict[tuple[str, str, float, str], Planner] = {}
 
@@ -105,9 +119,11 @@ def _name(scenario_path: str) -> str:
     return Path(scenario_path).stem if scenario_path.endswith('.yaml') else scenario_path
 
 
-def planner_settings(budget: float, settings: str) -> PlannerSettings:
-    """PlannerSettings with the time budget and the 'name=value;...' overrides (YAML values)."""
-    values: dict[str, object] = {'time_budget_s': budget}
+def planner_settings(budget: float, settings: str,
+                     defaults: dict[str, object] | None = None) -> PlannerSettings:
+    """PlannerSettings with the time budget and the 'name=value;...' overrides (YAML values),
+    on top of `defaults` (values by setting name; PlannerSettings' own for the rest)."""
+    values: dict[str, object] = {**(defaults or {}), 'time_budget_s': budget}
     for item in filter(None, settings.split(';')):
         name, _, text = item.partition('=')
         values[name] = yaml.safe_load(text)
@@ -150,11 +166,24 @@ def _solve(planner_name: str, scenario_path: str, seed: int, budget: float,
                  result.stats.simulated_pokes, budget, settings, models_s)
 
 
-def paper_value(values: dict[str, tuple[float, ...]], planner: str, scenario: str) -> str:
-    """The paper's value for planner and scenario 's<N>', or '-'."""
-    index = int(scenario[1:]) - 1 if scenario[:1] == 's' and scenario[1:].isdigit() else -1
-    row = values.get(planner, ())
-    return f'{row[index]:.2f}' if 0 <= index < len(row) else '-'
+def _scenario_index(scenario: str) -> int:
+    """0..5 for the paper's scenarios 's1'..'s6' (and any 's<N>'), else -1."""
+    return int(scenario[1:]) - 1 if scenario[:1] == 's' and scenario[1:].isdigit() else -1
+
+
+def paper_number(values: dict[str, PaperRow], planner: str, scenario: str) -> float | None:
+    """The paper's value for planner and scenario 's<N>' (None: N/A, or not in the paper)."""
+    row, index = values.get(planner, ()), _scenario_index(scenario)
+    return row[index] if 0 <= index < len(row) else None
+
+
+def paper_value(values: dict[str, PaperRow], planner: str, scenario: str) -> str:
+    """The paper's value for planner and scenario 's<N>' as text: 'N/A' where the paper has
+    the planner fail the task, '-' where it has no number."""
+    row, index = values.get(planner, ()), _scenario_index(scenario)
+    if not 0 <= index < len(row):
+        return '-'
+    return 'N/A' if row[index] is None else f'{row[index]:.2f}'
 
 
 def _row(planner: str, label: str, cell: list[Trial], paper: tuple[str, str]) -> str:
@@ -202,18 +231,6 @@ def unsolved(trials: list[Trial], generated: set[str]) -> list[str]:
     return lines
 
 
-def read_done(path: Path) -> list[Trial]:
-    """The trials a previous run of the sweep wrote to `path` (none if it does not exist)."""
-    if not path.exists():
-        return []
-    with path.open(newline='') as handle:
-        reader = csv.DictReader(handle)
-        if reader.fieldnames != [f.name for f in fields(Trial)]:
-            raise ValueError(f'{path} has other columns than this benchmark writes: '
-                             f'start over with --fresh or choose another --csv')
-        return [Trial.from_row(row) for row in reader]
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--trials', type=int, default=20)
@@ -248,7 +265,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.fresh and args.csv.exists():
         args.csv.unlink()
     try:
-        done = read_done(args.csv)
+        done = read_trials(args.csv, Trial)
     except ValueError as exc:
         parser.error(str(exc))
     have = {t.key for t in done}
@@ -277,21 +294,15 @@ def _run(jobs: list[Job], workers: int, path: Path,
          trials: list[Trial]) -> bool:
     """Run `jobs`, appending each trial to `trials` and to the CSV at `path` as it finishes;
     True if Ctrl-C stopped the sweep."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    new = not path.exists()
     # One worker runs the trials in this process, so that a planner may start its own
     # rollout workers (a pool's worker processes cannot have children).
     pool = multiprocessing.get_context('spawn').Pool(workers) if workers > 1 else None
-    with path.open('a', newline='') as handle:
-        writer = csv.writer(handle)
-        if new:
-            writer.writerow([f.name for f in fields(Trial)])
+    with TrialWriter(path, Trial) as writer:
         try:
             results = pool.imap_unordered(run_trial, jobs) if pool else map(run_trial, jobs)
             for count, trial in enumerate(results, start=1):
                 trials.append(trial)
-                writer.writerow(astuple(trial))
-                handle.flush()
+                writer.write(trial)
                 outcome = (f'{trial.pokes} pokes' if trial.verified
                            else f'{trial.status}: {trial.reason}')
                 print(f'[{count}/{len(jobs)}] {trial.planner} {trial.scenario} seed '

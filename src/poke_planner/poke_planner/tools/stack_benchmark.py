@@ -51,16 +51,12 @@ from poke_planner.tools.stack_client import StackError
 from poke_planner.tools.stack_session import (
     GoalOutcome, Overrides, interrupt_on_sigterm, run_goal, running_stack,
 )
-from poke_sim_bridge.disturbance import DisturbanceSettings, run_frictions
+from poke_sim_bridge.disturbance import (
+    DISTURBANCES, DisturbanceSettings, disturbance_settings, run_frictions,
+)
 
 STACK_ERROR = 'ERROR'
 """`GoalOutcome.state` of a trial that could not run because the stack failed."""
-
-DISTURBANCES = {
-    'full': {'friction_field': 0.1, 'friction_field_length_m': 0.2, 'pose_latency_s': 0.05},
-    'basic': {},
-}
-"""Departures from the sim bridge's default disturbance settings, by name."""
 
 CONFIGURATIONS: dict[str, Overrides] = {
     'robust': {},
@@ -81,10 +77,6 @@ class Trial:
 
 def log(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
-
-
-def disturbance_settings(name: str, seed: int) -> DisturbanceSettings:
-    return DisturbanceSettings(enabled=True, seed=seed, **DISTURBANCES[name])
 
 
 def run_scenario(scenario: Scenario, configuration: str, trials: int,

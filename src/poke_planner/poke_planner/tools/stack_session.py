@@ -25,9 +25,8 @@ from poke_interfaces_py.domain import ExecutorState, Status
 from poke_interfaces_py.names import EXECUTOR_STATUS_TOPIC, GOAL_TOPIC
 from poke_interfaces_py.scenario import Scenario
 from poke_interfaces_py.validation import ContractError
-from poke_planner.tools.launcher import (
-    EXECUTOR, PLANNER, RECORDER, SIM_BRIDGE, NodeSpec, Stack, find_install_dir,
-)
+from poke_planner.tools import launcher
+from poke_planner.tools.launcher import EXECUTOR, PLANNER, RECORDER, SIM_BRIDGE, NodeSpec, Stack
 from poke_planner.tools.stack_client import (
     SERVICE_TIMEOUT_S, StackClient, StackError, is_about,
 )
@@ -43,22 +42,11 @@ TIMED_OUT = 'TIMEOUT'
 
 
 def params_file(package: str, name: str) -> Path:
-    """<name>.yaml of `package`: its installed share/<package>/config copy, else the one in
-    the source tree (src/<package>/config, next to the install/ directory in use or under the
-    current directory)."""
-    candidates = []
+    """`launcher.params_file`, its absence a StackError (what the stack's users catch)."""
     try:
-        from ament_index_python.packages import get_package_share_directory
-        candidates.append(Path(get_package_share_directory(package)) / 'config')
-    except (ImportError, LookupError, ValueError):
-        pass
-    candidates += [root / 'src' / package / 'config' for root in (find_install_dir().parent,
-                                                                   Path.cwd())]
-    for directory in candidates:
-        if (directory / f'{name}.yaml').is_file():
-            return directory / f'{name}.yaml'
-    raise StackError(f"no {name}.yaml in {', '.join(map(str, candidates))}: build and source "
-                     'the workspace, or run from its top directory')
+        return launcher.params_file(package, name)
+    except FileNotFoundError as exc:
+        raise StackError(str(exc)) from None
 
 
 Overrides = dict[str, dict[str, object]]
