@@ -83,8 +83,9 @@ def test_the_planner_parameter_offers_the_registrys_planners(context):
         assert 'pokerrt' in description and 'pokerrt_star' in description
     finally:
         node.destroy_node()
-    with pytest.raises(SettingError, match="unknown planner 'rrt'; choose one of pokerrt, "
-                                           'pokerrt_star'):
+    with pytest.raises(SettingError, match="unknown planner 'rrt'; choose one of "
+                                           'low_impulse_pokerrt, low_impulse_pokerrt_star, '
+                                           'pokerrt, pokerrt_star'):
         build(PlannerNode, context, planner='rrt')
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from poke_interfaces_py.scenario import Scenario
 from poke_planner.planning.base import Planner
+from poke_planner.planning.low_impulse import LowImpulsePokeRRT, LowImpulsePokeRRTStar
 from poke_planner.planning.pokerrt import PokeRRT
 from poke_planner.planning.pokerrt_star import PokeRRTStar
 from poke_planner.planning.propagator import PropagatorFactory
@@ -16,6 +17,8 @@ from poke_planner.planning.settings import PlannerSettings
 PLANNERS: dict[str, type[Planner]] = {planner.name: planner for planner in (
     PokeRRT,
     PokeRRTStar,
+    LowImpulsePokeRRT,
+    LowImpulsePokeRRTStar,
 )}
 """Planner classes by the name users choose them with (each class's `name`)."""
 
