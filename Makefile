@@ -16,7 +16,7 @@ PLANNERS ?= pokerrt,pokerrt_star
 SCENARIO ?= s3
 
 .PHONY: venv build test scenes random-scenes clean bench-sim bench-planner bench-rollouts demo bench-stack \
-	soak
+	soak bench-table
 
 venv: $(DEPS_STAMP)
 
@@ -53,6 +53,15 @@ clean:
 
 bench-planner: build
 	$(RUN) python -m poke_planner.tools.planner_benchmark --trials $(TRIALS) --scenarios $(SCENARIOS) --planners $(PLANNERS)
+
+# The paper's Table I and II: TRIALS closed-loop trials (plan, poke the disturbed simulator,
+# replan) per planner and scenario, on a local Dask cluster of WORKERS processes (2 unless
+# given), or on the Dask scheduler at SCHEDULER (tcp://host:8786) if given. A rerun resumes
+# from bench_results/table.csv; the figures go to docs/benchmarks.
+WORKERS ?= 2
+bench-table: build
+	$(RUN) python -m poke_planner.tools.table_benchmark --trials $(TRIALS) --scenarios $(SCENARIOS) \
+		--planners $(PLANNERS) --workers $(WORKERS) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 # One plan on 1 and on 2 rollout workers, seed by seed: SEEDS=5 per scenario unless given.
 SEEDS ?= 5

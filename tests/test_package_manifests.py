@@ -20,6 +20,7 @@ ROSDEP_KEYS = {
     'pybullet': 'python3-pybullet-pip', 'pybullet_data': 'python3-pybullet-pip',
     'rosbags': 'python3-rosbags-pip',
     'pytest': 'python3-pytest', 'hypothesis': 'python3-hypothesis',
+    'distributed': 'python3-distributed', 'tqdm': 'python3-tqdm',
 }
 """rosdep keys of the Python modules that are not ROS packages (rosdep's python.yaml)."""
 

@@ -1,0 +1,141 @@
+"""The table benchmark's results as the paper reports them: Table I (task time, mean (stddev),
+and success) and Table II (executed pokes), ours beside the paper's, and failures by cause.
+
+Task time and pokes are over a cell's successful trials, as in the paper; success is per
+scenario, and averaged over the scenarios run with its standard deviation across them (the
+paper averages over S1-S6). The paper's numbers are SPEC §8's (`planner_benchmark`).
+"""
+from __future__ import annotations
+
+import statistics
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from poke_planner.tools.closed_loop import TrialFailure
+from poke_planner.tools.planner_benchmark import (
+    PAPER_POKES, PAPER_SUCCESS, PAPER_TASK_TIME, PAPER_TASK_TIME_STD, paper_number, paper_value,
+)
+from poke_planner.tools.table_trial import TableTrial
+
+Spread = tuple[float, float]
+"""(mean, standard deviation); the deviation is 0 for a single value."""
+
+
+@dataclass(frozen=True)
+class Cell:
+    """The trials of one planner in one scenario, summarised."""
+
+    trials: int
+    successes: int
+    task_time: Spread | None  # over the successes; None without any
+    pokes: Spread | None
+    failures: Counter[TrialFailure]
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / self.trials
+
+
+Cells = dict[tuple[str, str], Cell]
+"""Cells by (planner, scenario); a pair without trials has none."""
+
+
+def spread(values: Sequence[float]) -> Spread | None:
+    """Mean and sample standard deviation of `values` (None if there are none)."""
+    if not values:
+        return None
+    return statistics.mean(values), statistics.stdev(values) if len(values) > 1 else 0.0
+
+
+def summarize(trials: Sequence[TableTrial]) -> Cells:
+    """Every (planner, scenario) pair with trials, summarised."""
+    groups: dict[tuple[str, str], list[TableTrial]] = {}
+    for trial in trials:
+        groups.setdefault((trial.planner, trial.scenario), []).append(trial)
+    cells = {}
+    for key, group in groups.items():
+        good = [t for t in group if t.succeeded]
+        cells[key] = Cell(len(group), len(good), spread([t.task_time_s for t in good]),
+                          spread([t.pokes for t in good]),
+                          Counter(t.failure_cause for t in group if not t.succeeded))
+    return cells
+
+
+def average_success(cells: Cells, planner: str, scenarios: Sequence[str]) -> Spread | None:
+    """The planner's success rate averaged over the scenarios it ran, with its spread."""
+    return spread([cells[planner, s].success_rate for s in scenarios if (planner, s) in cells])
+
+
+def label(scenario: str) -> str:
+    """The paper's name of a scenario ('S3' for 's3'); other names as they are."""
+    return scenario.upper() if scenario[:1] == 's' and scenario[1:].isdigit() else scenario
+
+
+def _text(value: Spread | None, digits: int = 2) -> str:
+    return '-' if value is None else f'{value[0]:.{digits}f} ({value[1]:.{digits}f})'
+
+
+def _paper_spread(planner: str, scenario: str) -> str:
+    """The paper's mean (stddev) task time of a cell, 'N/A' where it has the planner fail,
+    '-' where it has no number."""
+    mean = paper_number(PAPER_TASK_TIME, planner, scenario)
+    if mean is None:
+        return paper_value(PAPER_TASK_TIME, planner, scenario)
+    std = paper_number(PAPER_TASK_TIME_STD, planner, scenario)
+    return f'{mean:.2f}' if std is None else _text((mean, std))
+
+
+def table_one(cells: Cells, planners: Sequence[str], scenarios: Sequence[str]) -> str:
+    """Table I: mean (stddev) task time per planner and scenario and the averaged success,
+    a row of ours and a row of the paper's per planner."""
+    header = ' | '.join(label(s) for s in scenarios)
+    lines = [f'| planner | | {header} | success (mean over scenarios) |',
+             '|---|---|' + '---|' * len(scenarios) + '---|']
+    for planner in planners:
+        times = ' | '.join(_text(cells[planner, s].task_time) if (planner, s) in cells else '-'
+                           for s in scenarios)
+        lines.append(f'| {planner} | ours | {times} | '
+                     f'{_text(average_success(cells, planner, scenarios))} |')
+        paper = ' | '.join(_paper_spread(planner, s) for s in scenarios)
+        success = PAPER_SUCCESS.get(planner)
+        lines.append(f'| {planner} | paper | {paper} | '
+                     + ('-' if success is None else f'{_text(success)} (S1-S6)') + ' |')
+    return '\n'.join(lines)
+
+
+def success_table(cells: Cells, planners: Sequence[str], scenarios: Sequence[str]) -> str:
+    """Success rate per planner and scenario (successes/trials)."""
+    lines = ['| planner | ' + ' | '.join(label(s) for s in scenarios) + ' |',
+             '|---|' + '---|' * len(scenarios)]
+    for planner in planners:
+        row = [f'{c.success_rate:.2f} ({c.successes}/{c.trials})'
+               if (c := cells.get((planner, s))) else '-' for s in scenarios]
+        lines.append(f'| {planner} | ' + ' | '.join(row) + ' |')
+    return '\n'.join(lines)
+
+
+def table_two(cells: Cells, planners: Sequence[str], scenarios: Sequence[str]) -> str:
+    """Table II: executed pokes, mean (stddev) over the successes, and the paper's mean."""
+    lines = ['| planner | | ' + ' | '.join(label(s) for s in scenarios) + ' |',
+             '|---|---|' + '---|' * len(scenarios)]
+    for planner in planners:
+        ours = ' | '.join(_text(cells[planner, s].pokes) if (planner, s) in cells else '-'
+                          for s in scenarios)
+        lines.append(f'| {planner} | ours | {ours} |')
+        paper = ' | '.join(paper_value(PAPER_POKES, planner, s) for s in scenarios)
+        lines.append(f'| {planner} | paper | {paper} |')
+    return '\n'.join(lines)
+
+
+def failure_lines(cells: Cells, planners: Sequence[str], scenarios: Sequence[str]) -> list[str]:
+    """'- planner, scenario: CAUSE n, ...' for every cell with failures."""
+    lines = []
+    for planner in planners:
+        for scenario in scenarios:
+            cell = cells.get((planner, scenario))
+            if cell is not None and cell.failures:
+                causes = ', '.join(f'{cause.value} {n}'
+                                   for cause, n in sorted(cell.failures.items()))
+                lines.append(f'- {planner}, {label(scenario)}: {causes}')
+    return lines

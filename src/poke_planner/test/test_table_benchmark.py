@@ -1,0 +1,163 @@
+"""The table benchmark: a closed-loop trial succeeds in S1 and fails with the cause when the
+object leaves the table; a trial's row follows from its seeds; a trial that raises is an
+ERROR row; a rerun resumes from a partial CSV without running the trials it holds; the tables
+set the paper's numbers beside ours; the low-impulse planners never plan a strike above
+0.2 m/s; nothing of it imports rclpy."""
+import csv
+import dataclasses
+import subprocess
+import sys
+
+import pytest
+
+from poke_interfaces_py.domain import PlanarPose, PlanResult, PokePlan
+from poke_interfaces_py.geometry import face_poke
+from poke_interfaces_py.scenario import GoalRegion
+from poke_interfaces_py.scenario_loader import load_scenario
+from poke_planner.planning import make_planner
+from poke_planner.planning.low_impulse import LOW_IMPULSE_SPEED_MAX
+from poke_planner.planning.problem import PlanningProblem, PlanningResult
+from poke_planner.planning.settings import PlannerSettings
+from poke_planner.tools import table_benchmark, table_report
+from poke_planner.tools.closed_loop import TrialFailure, run_goal
+from poke_planner.tools.table_trial import (
+    WALL_CLOCK_COLUMNS, TableTrial, TrialSpec, run_trial,
+)
+from poke_planner.tools.trial_csv import TrialWriter
+from poke_sim_bridge.disturbance import disturbance_settings
+from poke_sim_bridge.propagator import SimPropagator
+from poke_sim_bridge.simulated_run import SimulatedRun
+
+pytestmark = pytest.mark.unit
+
+BUDGET_S = 30.0
+
+
+@pytest.fixture(scope='module')
+def s1_twice():
+    """Trial 0 of S1 with PokeRRT as the stack is configured, run twice on this worker (the
+    second time with the planner it built for the first)."""
+    spec = TrialSpec('pokerrt', load_scenario('s1'), 0, 7, 'full', '',
+                     table_benchmark.loop_config(BUDGET_S, ''))
+    return run_trial(spec), run_trial(spec)
+
+
+def test_a_closed_loop_trial_of_s1_with_pokerrt_succeeds(s1_twice):
+    trial = s1_twice[0]
+    assert trial.succeeded and trial.failure == '', trial.reason
+    assert trial.goal_distance_m <= 0.05 and trial.pokes >= 1 and trial.plans == trial.replans + 1
+    # Task time: planning wall time, the estimator's updates and the strikes' simulated time
+    # (about 2 s each: the arm's transfer, approach, strike and lift, and the slide).
+    assert trial.task_time_s == pytest.approx(
+        trial.planning_s + trial.estimation_s + trial.execution_s)
+    assert 1.0 * trial.pokes < trial.execution_s < 4.0 * trial.pokes
+    assert trial.friction != pytest.approx(0.3) and trial.friction_estimate > 0.0
+
+
+def test_a_trial_gives_the_same_row_from_the_same_seeds(s1_twice):
+    first, again = (dataclasses.asdict(t) for t in s1_twice)
+    assert first['models_s'] > 0.0 and again['models_s'] == 0.0  # built once, then reused
+    for column in WALL_CLOCK_COLUMNS:
+        first.pop(column), again.pop(column)
+    assert first == again
+
+
+def test_a_trial_that_raises_is_an_error_row_and_the_sweep_goes_on():
+    spec = TrialSpec('no_such_planner', load_scenario('s1'), 0, 0, 'basic', '',
+                     table_benchmark.loop_config(BUDGET_S, ''))
+    trial = run_trial(spec)
+    assert not trial.succeeded and trial.failure_cause is TrialFailure.ERROR
+    assert 'no_such_planner' in trial.reason
+
+
+class OnePokePlanner:
+    """Plans one given poke from wherever the object is."""
+
+    def __init__(self, scenario, action):
+        self.scenario, self.action, self.settings = scenario, action, PlannerSettings()
+
+    def solve(self, problem, termination, seed):
+        landing = PlanarPose(problem.start.x, problem.start.y - 0.05, problem.start.yaw)
+        return PlanningResult(PlanResult.SUCCESS, 'one poke',
+                              PokePlan((self.action,), (problem.start, landing)))
+
+
+def test_a_trial_whose_strike_sends_the_object_off_the_table_fails_for_that():
+    s1 = load_scenario('s1')
+    start = PlanarPose(0.40, -0.38, 0.0)  # 5 cm from the table's edge at y = -0.5
+    scenario = dataclasses.replace(s1, object=dataclasses.replace(s1.object, start=start))
+    towards_edge = face_poke(start, scenario.object.size, 1, 1.0, 0.03,
+                             scenario.object.half_height)
+    config = dataclasses.replace(table_benchmark.loop_config(BUDGET_S, ''), estimation=None)
+    with SimulatedRun(scenario, disturbance_settings('basic', 3)) as run:
+        outcome = run_goal(OnePokePlanner(scenario, towards_edge), run,
+                           GoalRegion((0.40, -0.20), 0.05), config, None, 0)
+    assert not outcome.succeeded and outcome.failure is TrialFailure.OFF_TABLE
+    assert 'left the table' in outcome.reason and outcome.pokes == 0 and outcome.execution_s > 0
+
+
+def test_a_rerun_runs_only_the_trials_missing_from_the_csv(tmp_path, capsys):
+    # A planning budget of 0.05 s: each trial fails at once, so the test is about the sweep.
+    path, budget = tmp_path / 'table.csv', 0.05
+    done = TableTrial('pokerrt', 's1', 0, 0, 'basic', '', budget, False, 'NO_PLAN_IN_TIME',
+                      'written by an earlier run', 0, 0, 1, 1.0, 1.0, 0.0, 0.0, 0.3, 0.3, 0.09,
+                      float('nan'), 0.0)
+    with TrialWriter(path, TableTrial) as writer:
+        writer.write(done)
+    assert table_benchmark.main([
+        '--trials', '2', '--scenarios', 's1', '--planners', 'pokerrt', '--workers', '1',
+        '--disturbance', 'basic', '--budget', str(budget), '--csv', str(path),
+        '--figures', str(tmp_path / 'figures')]) == 0
+    assert '2 trials, 1 already in' in capsys.readouterr().err
+    with path.open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert [(r['trial'], r['reason']) for r in rows[:1]] == [('0', 'written by an earlier run')]
+    assert [(r['trial'], r['failure']) for r in rows[1:]] == [('1', 'NO_PLAN_IN_TIME')]
+    assert sorted(p.name for p in (tmp_path / 'figures').iterdir()) == [
+        'table_pokes.png', 'table_success.png', 'table_task_time.png']
+
+
+def _trial(planner, scenario, trial, succeeded, task_time_s, pokes):
+    return TableTrial(planner, scenario, trial, 0, 'full', '', 240.0, succeeded,
+                      '' if succeeded else 'OFF_TABLE', '', pokes, 0, 1, task_time_s,
+                      task_time_s, 0.0, 0.0, 0.0, 0.3, 0.09, 0.3, 0.0)
+
+
+def test_table_one_sets_mean_and_stddev_beside_the_papers_and_averages_success():
+    trials = [_trial('pokerrt', 's1', 0, True, 10.0, 4), _trial('pokerrt', 's1', 1, True, 14.0, 6),
+              _trial('low_impulse_pokerrt', 's5', 0, False, 240.0, 0)]
+    cells = table_report.summarize(trials)
+    table = table_report.table_one(cells, ['pokerrt', 'low_impulse_pokerrt'], ['s1', 's5'])
+    assert '| pokerrt | ours | 12.00 (2.83) | - | 1.00 (0.00) |' in table
+    assert '| pokerrt | paper | 49.69 (21.11) | 116.35 (89.72) | 0.88 (0.31) (S1-S6) |' in table
+    assert '| low_impulse_pokerrt | ours | - | - | 0.00 (0.00) |' in table
+    assert '| low_impulse_pokerrt | paper | 123.71 (36.72) | N/A | 0.63 (0.18) (S1-S6) |' in table
+    pokes = table_report.table_two(cells, ['pokerrt'], ['s1'])
+    assert '| pokerrt | ours | 5.00 (1.41) |' in pokes and '| pokerrt | paper | 6.10 |' in pokes
+    assert table_report.failure_lines(cells, ['low_impulse_pokerrt'], ['s5']) == [
+        '- low_impulse_pokerrt, S5: OFF_TABLE 1']
+
+
+@pytest.mark.parametrize('name', ['low_impulse_pokerrt', 'low_impulse_pokerrt_star'])
+def test_the_low_impulse_planners_never_plan_a_strike_above_0_2_m_s(name):
+    scenario = load_scenario('s1')
+    goal = GoalRegion((scenario.object.start.x + 0.08, scenario.object.start.y), 0.03)
+    planner = make_planner(name, scenario, SimPropagator, PlannerSettings(
+        time_budget_s=BUDGET_S, dataset_size=40, fastest_pokes=10, speed_max=1.0))
+    try:
+        planner.settings = PlannerSettings(speed_max=1.0)  # as planner_node sets them
+        result = planner.solve(PlanningProblem(scenario, scenario.object.start, goal), seed=1)
+    finally:
+        planner.close()
+    assert result.succeeded, result.reason
+    speeds = [action.speed for action in result.plan.actions]
+    assert max(speeds) <= LOW_IMPULSE_SPEED_MAX and planner.settings.speed_max == 0.2
+    assert result.plan.num_pokes >= 2  # 8 cm take several slow pokes (2-3 cm each)
+
+
+def test_the_table_benchmark_imports_no_rclpy():
+    probe = ('import sys, poke_planner.tools.table_benchmark; '
+             "print('rclpy' in sys.modules)")
+    done = subprocess.run([sys.executable, '-c', probe], capture_output=True, text=True,
+                          timeout=120, check=True)
+    assert done.stdout.strip().splitlines()[-1] == 'False'
