@@ -87,7 +87,8 @@ def test_the_planner_parameter_offers_the_registrys_planners(context):
     finally:
         node.destroy_node()
     with pytest.raises(SettingError, match="unknown planner 'rrt'; choose one of "
-                                           'informed_pokerrt, ompl_est, ompl_kpiece1, '
+                                           'informed_pokerrt, low_impulse_pokerrt, '
+                                           'low_impulse_pokerrt_star, ompl_est, ompl_kpiece1, '
                                            'ompl_rrt, pokerrt, pokerrt_star'):
         build(PlannerNode, context, planner='rrt')
 

@@ -15,6 +15,7 @@ from poke_interfaces_py.scenario import Scenario
 from poke_interfaces_py.settings import SettingError
 from poke_planner.planning.base import Planner
 from poke_planner.planning.informed_pokerrt import InformedPokeRRT
+from poke_planner.planning.low_impulse import LowImpulsePokeRRT, LowImpulsePokeRRTStar
 from poke_planner.planning.ompl_control import OMPLEST, OMPLKPIECE1, OMPLRRT
 from poke_planner.planning.pokerrt import PokeRRT
 from poke_planner.planning.pokerrt_star import PokeRRTStar
@@ -28,6 +29,8 @@ PLANNERS: dict[str, type[Planner]] = {planner.name: planner for planner in (
     OMPLRRT,
     OMPLKPIECE1,
     OMPLEST,
+    LowImpulsePokeRRT,
+    LowImpulsePokeRRTStar,
 )}
 """Planner classes by the name users choose them with (each class's `name`)."""
 

@@ -52,7 +52,6 @@ from poke_planner.planning.problem import (
 )
 from poke_planner.planning.propagator import PropagatorFactory
 from poke_planner.planning.settings import PlannerSettings
-from poke_planner.planning.validity import PoseValidity
 
 try:
     from ompl import base as ob
