@@ -152,7 +152,7 @@ planner_node:
 
     # --- pokerrt_star only ----------------------------------------------------------------------
     # A re-simulated data-set poke replaces a node's incoming edge (choose-parent, rewiring)
-    # only if it lands within this SE(2) distance (m, yaw weighted by yaw_weight) of the node.
+    # only if it lands within this distance (m) of the node's position, at any yaw.
     # 0.02: within the tracker's noise and far inside the executor's 5 cm replanning threshold.
     reconnect_tolerance: 0.02
     # Neighbours within r re-simulated per new node, for choose-parent (fewest pokes first)
@@ -171,7 +171,8 @@ planner_node:
     # its main engine; uniform samples only keep it exploring. 0.5: in S5 (10 trials each) a
     # median of 3.5 s against 5.9 s at 0.3, with 5.0 against 5.1 pokes.
     informed_goal_bias: 0.5
-    # Longest time (s) spent after the first solution looking for plans with fewer pokes. The
+    # (refine_time_s and refine_time_fraction also bound pokerrt_star's growth after its first
+    # plan.) Longest time (s) spent after the first solution looking for plans with fewer pokes. The
     # refinement stops sooner once the plan has no more pokes than the pokes-to-go map
     # predicts from the start (OMPL's cost threshold, in pokes), and after
     # refine_time_fraction of the search's time to its first plan. 2.0 s caps it where the

@@ -6,8 +6,9 @@ random pokes the informed planner uses) are reconnected by poke count:
 - choose-parent: a neighbour with fewer pokes than q_new's parent becomes its parent if a poke
   from it lands where q_new rests. The journal's Δq proposal: the data-set poke predicted to
   land closest to q_new from the neighbour (q'_new = q_near ⊕ Δq) is re-simulated there, and
-  the edge is accepted if it lands within `reconnect_tolerance` of q_new; q_new then rests
-  where that poke really lands.
+  the edge is accepted if it lands within `reconnect_tolerance` of q_new's position (at
+  whatever yaw: the goal is a position, and a node's yaw is where its poke left it); q_new
+  then rests where that poke really lands.
 - rewiring: a neighbour that needs more than one poke more than q_new is re-parented to q_new
   the same way, with its subtree (`PokeTree.reconnect`).
 At most `reconnect_candidates` neighbours are re-simulated for each, fewest pokes first for
@@ -16,23 +17,37 @@ A kinodynamic edge cannot be steered exactly: re-simulating a proposal and accep
 a tolerance is the journal's answer, and a rewired subtree's poses are carried rigidly, not
 simulated. So a plan is replayed from the start in the planner's own forward model before it
 is accepted, and its poses are the replay's; a plan whose replay misses the goal is dropped and
-the search goes on. Like PokeRRT it returns the first plan that reaches the goal (the fewest
-pokes among the goal nodes found), with the poke counts the reconnections brought down; the
-informed planner (`informed_pokerrt`) is the one that keeps refining after it.
+the search goes on. As an RRT* it is anytime: after the first plan it grows on, collecting
+goal nodes, for `refine_time_fraction` of the time the first plan took (at most
+`refine_time_s`, the informed planner's refinement budget), and returns the plan with the
+fewest pokes, replayed once more since a later rewiring may have moved its nodes.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from poke_interfaces_py.domain import PlanarPose, PokeAction
-from poke_interfaces_py.geometry import distance
 from poke_interfaces_py.scenario import Scenario
 from poke_planner.planning.models.poke_dataset import PokeDataset, load_or_generate
 from poke_planner.planning.pokerrt import MIN_PROGRESS, PokeRRT
-from poke_planner.planning.problem import PlanningStats, Termination
+from poke_planner.planning.problem import (
+    PlanningProblem, PlanningResult, PlanningStats, Termination,
+)
 from poke_planner.planning.propagator import PropagatorFactory
 from poke_planner.planning.settings import PlannerSettings
-from poke_planner.planning.tree import PokeTree
+from poke_planner.planning.tree import PokeTree, fewest_pokes
+
+
+class _Until(Termination):
+    """A search's termination, ended earlier once `deadline` seconds have elapsed."""
+
+    def __init__(self, termination: Termination, deadline: float) -> None:
+        super().__init__(termination.time_budget_s, termination.max_nodes)
+        self.started = termination.started
+        self._termination, self._deadline = termination, deadline
+
+    def out_of_time(self) -> bool:
+        return self._termination.out_of_time() or self.elapsed() >= self._deadline
 
 
 class PokeRRTStar(PokeRRT):
@@ -60,6 +75,24 @@ class PokeRRTStar(PokeRRT):
     def object_changed(self, previous: tuple[float, float]) -> None:
         """Another object slides differently: its data set is loaded (or simulated) on use."""
         self._dataset = None
+
+    def _solve(self, problem: PlanningProblem, termination: Termination,
+               rng: np.random.Generator) -> PlanningResult:
+        tree = PokeTree(problem.start, self.settings.yaw_weight)
+        stats = PlanningStats()
+        goal_nodes = self.grow(tree, problem, termination, rng, stats, stop_at_goal=True)
+        if goal_nodes:
+            stats.initial_pokes = tree.nodes[goal_nodes[0]].pokes
+            found = termination.elapsed()
+            refine = min(self.settings.refine_time_s, self.settings.refine_time_fraction * found)
+            goal_nodes += self.grow(tree, problem, _Until(termination, found + refine), rng, stats,
+                                    stop_at_goal=False)
+        while goal_nodes:
+            best = fewest_pokes(tree, goal_nodes)
+            if self._replayed(tree, best):
+                return self.result(tree, [best], termination, stats)
+            goal_nodes.remove(best)
+        return self.result(tree, [], termination, stats)
 
     def connect(self, tree: PokeTree, new: int, termination: Termination,
                 stats: PlanningStats) -> None:
@@ -93,26 +126,27 @@ class PokeRRTStar(PokeRRT):
         if not outcome.ok or outcome.final_pose.distance_to(start) < MIN_PROGRESS:
             return False
         pose = outcome.final_pose
-        if distance(pose, target, self.settings.yaw_weight) > self.settings.reconnect_tolerance \
+        if pose.distance_to(target) > self.settings.reconnect_tolerance \
                 or not self.usable(start, action, pose, tree.nodes[parent].pokes == 0):
             return False
         tree.reconnect(node, parent, action, pose)
         return True
 
     def _proposal(self, start: PlanarPose, target: PlanarPose) -> PokeAction:
-        """The data-set poke whose predicted landing from `start` is closest to `target`."""
+        """The data-set poke whose predicted landing from `start` is closest to `target`'s
+        position."""
         predicted = self.dataset.predict(start)
-        yaw = np.angle(np.exp(1j * (predicted[:, 2] - target.yaw)))
-        miss = np.hypot(predicted[:, 0] - target.x, predicted[:, 1] - target.y) ** 2 + \
-            (self.settings.yaw_weight * yaw) ** 2
+        miss = np.hypot(predicted[:, 0] - target.x, predicted[:, 1] - target.y)
         return self.dataset.action(int(np.argmin(miss)), start, self.settings.d_extend,
                                    self.scenario.object.half_height)
 
     def reached(self, tree: PokeTree, node: int) -> bool:
-        """In the goal region once the path to `node` is replayed from the start; the path's
-        poses become the replay's. A path whose replay misses retires `node`."""
-        if not super().reached(tree, node):
-            return False
+        """In the goal region once the path to `node` is replayed from the start."""
+        return super().reached(tree, node) and self._replayed(tree, node)
+
+    def _replayed(self, tree: PokeTree, node: int) -> bool:
+        """Replay the path to `node` from the start: its poses become the replay's, and it
+        counts only if it still reaches the goal (else `node` retires)."""
         path = tree.path_to(node)
         pose = tree.nodes[path[0]].pose
         for parent, child in zip(path, path[1:]):

@@ -135,7 +135,8 @@ class PlannerSettings:
     reconnect_tolerance: float = setting(
         0.02,
         'pokerrt_star only: a re-simulated poke becomes a node\'s new incoming edge '
-        '(choose-parent, rewiring) if it lands within this SE(2) distance of the node (m)',
+        '(choose-parent, rewiring) if it lands within this distance of the node\'s position '
+        '(m, at any yaw)',
         0.0, 1.0)
     reconnect_candidates: int = setting(
         4,
@@ -155,16 +156,16 @@ class PlannerSettings:
         0.0, 1.0, read_only=False)
     refine_time_s: float = setting(
         2.0,
-        'informed_pokerrt only: longest time spent after the first solution looking for fewer '
-        'pokes (s); the search stops sooner once the plan has as few pokes as the poke model '
-        'predicts',
+        'pokerrt_star and informed_pokerrt: longest time spent after the first solution '
+        'looking for fewer pokes (s); the informed search stops sooner once the plan has as few '
+        'pokes as the poke model predicts',
         0.0, 3600.0)
     refine_time_fraction: float = setting(
         0.5,
-        'informed_pokerrt only: the refinement lasts at most this fraction of the time the '
-        'search took to find the first solution (and at most refine_time_s): the informed '
-        'search\'s first plan is nearly always its best, so a quick first plan is not held '
-        'back for seconds',
+        'pokerrt_star and informed_pokerrt: the refinement lasts at most this fraction of the '
+        'time the search took to find the first solution (and at most refine_time_s): the '
+        'informed search\'s first plan is nearly always its best, so a quick first plan is '
+        'not held back for seconds',
         0.0, 100.0)
     refine_goal_bias: float = setting(
         0.9,
