@@ -107,6 +107,7 @@ class _Contacts:
 
 
 StepHook = Callable[[float], None]
+"""Called after every physics step with the simulated seconds since the poke began."""
 PhaseHook = Callable[[str], None]
 
 
@@ -228,7 +229,7 @@ class PokeSimulator:
             return PokeOutcome.infeasible(configs)
         world.arm.set_configuration(configs.strike)
         contacts = self._contacts()
-        sim_time = self._strike(action, contacts, on_step)
+        sim_time = self._strike(action, 0.0, contacts, on_step)
         world.arm.stow()
         off_table = tipped = False
         if not contacts.any:
@@ -262,7 +263,7 @@ class PokeSimulator:
         sim_time = self._move_joints(configs.strike, s.approach_speed_fraction, sim_time, on_step)
         notify('STRIKING')
         contacts = self._contacts()
-        sim_time += self._strike(action, contacts, on_step, stop_at_object_contact=False)
+        sim_time = self._strike(action, sim_time, contacts, on_step, stop_at_object_contact=False)
         notify('RETRACTING')
         sim_time = self._move_joints(configs.lift, s.approach_speed_fraction, sim_time, on_step)
         sim_time = self._move_joints(STOW_CONFIGURATION, s.transfer_speed_fraction, sim_time,
@@ -279,16 +280,17 @@ class PokeSimulator:
     def _contacts(self) -> _Contacts:
         return _Contacts(self.world, self._arm_obstacles, self._object_obstacles)
 
-    def _strike(self, action: PokeAction, contacts: _Contacts, on_step: StepHook | None,
-                stop_at_object_contact: bool = True) -> float:
-        """Joint-velocity strike to just past the contact point. An arm collision always stops
-        it; an object touching an obstacle stops a rollout (the poke is rejected anyway)."""
+    def _strike(self, action: PokeAction, sim_time: float, contacts: _Contacts,
+                on_step: StepHook | None, stop_at_object_contact: bool = True) -> float:
+        """Joint-velocity strike to just past the contact point, from `sim_time`; the sim time
+        at its end. An arm collision always stops it; an object touching an obstacle stops a
+        rollout (the poke is rejected anyway)."""
         world, arm = self.world, self.world.arm
         direction = np.array([*action.direction, 0.0])
         contact = np.array([*action.contact_point, action.height])
         velocity = action.speed * direction
-        sim_time, steps = 0.0, 0
-        while sim_time < self.settings.max_strike_time:
+        end, steps = sim_time + self.settings.max_strike_time, 0
+        while sim_time < end:
             position, _ = arm.ee_pose()
             if float(np.dot(position - contact, direction)) > self.settings.follow_through:
                 break
@@ -357,7 +359,7 @@ class PokeSimulator:
         try:
             world.arm.set_configuration(q_strike)
             contacts = self._contacts()
-            self._strike(action, contacts, None, stop_at_object_contact=False)
+            self._strike(action, 0.0, contacts, None, stop_at_object_contact=False)
             return contacts.arm_collision
         finally:
             pb.restoreState(stateId=state, physicsClientId=world.client)

@@ -161,12 +161,17 @@ def test_executed_poke_moves_the_object_like_the_rollout_without_teleporting_it(
         action = poke(MINUS_X_FACE, 0.5)
         predicted = simulator.simulate(START, action).final_pose
         world.place_object(START)
-        phases = []
-        executed = simulator.execute(action, on_phase=phases.append)
+        phases, step_times = [], []
+        executed = simulator.execute(action, step_times.append, phases.append)
     assert executed.ok, executed.reason
     assert phases == ['MOVING', 'STRIKING', 'RETRACTING']
     assert executed.final_pose.distance_to(predicted) < 0.02
     assert executed.sim_time > 1.0  # approach, strike, retract and slide all took sim time
+    # on_step hears every step's time since the poke began, the strike's steps included
+    # (the sim bridge's /clock follows it).
+    assert step_times[-1] == executed.sim_time
+    assert all(later - earlier == pytest.approx(world.time_step)
+               for earlier, later in zip(step_times, step_times[1:]))
 
 
 def test_poke_outcome_does_not_depend_on_history_near_obstacles():
