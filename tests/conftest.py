@@ -34,17 +34,19 @@ def node_specs(scenario: str, sim: dict[str, Any], planner: dict[str, Any],
     """The stack's nodes with the packages' config/ files and the tests' defaults plus overrides.
 
     Defaults: strikes as fast as the physics runs, a 60 s planning budget, a 3 s driver
-    timeout (so a dead sim bridge is noticed quickly).
+    timeout (so a dead sim bridge is noticed quickly), and planner and executor on the sim
+    bridge's /clock (`use_sim_time`), as `make demo` and `make bench-stack` run them.
     """
     return {
         SIM_BRIDGE: NodeSpec('poke_sim_bridge', SIM_BRIDGE,
                              [str(params_file('poke_sim_bridge', 'sim_bridge'))],
                              {'scenario': scenario, 'real_time_factor': 0.0, **sim}),
         PLANNER: NodeSpec('poke_planner', PLANNER, [str(params_file('poke_planner', 'planner'))],
-                          {'scenario': scenario, 'time_budget_s': 60.0, **planner}),
+                          {'scenario': scenario, 'time_budget_s': 60.0, 'use_sim_time': True,
+                           **planner}),
         EXECUTOR: NodeSpec('poke_planner', EXECUTOR,
                            [str(params_file('poke_planner', 'executor'))],
-                           {'driver_timeout_s': 3.0, **executor}),
+                           {'driver_timeout_s': 3.0, 'use_sim_time': True, **executor}),
     }
 
 

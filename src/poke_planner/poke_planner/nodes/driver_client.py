@@ -1,8 +1,10 @@
 """The executor's client of the arm driver (the sim bridge, or a real arm's driver).
 
 It speaks the strike seam (`poke_interfaces_py.strike_interface`) and reads the object
-tracker: strikes go out on STRIKE_TOPIC with a new, increasing stamp (the strike id), their
-statuses come back on STRIKE_STATUS_TOPIC, object poses on OBJECT_POSE_TOPIC. Callbacks
+tracker: strikes go out on STRIKE_TOPIC with a new, increasing stamp (the strike id, from the
+node's clock: `IncreasingStamps`), their statuses come back on STRIKE_STATUS_TOPIC, object
+poses on OBJECT_POSE_TOPIC. Every timeout counts on the steady clock (`time.monotonic`), so
+a simulated clock that runs fast or stops (`use_sim_time`) changes none of them. Callbacks
 record what arrives under the executor node's condition and notify it; `poke` and
 `pose_after` run on the goal worker and wait through its `Wait`. `last_heard` tells the
 worker when the driver last said anything, so that a silent driver fails the goal.
@@ -25,6 +27,7 @@ from poke_interfaces_py.domain import (
 )
 from poke_interfaces_py.names import OBJECT_POSE_TOPIC, STRIKE_STATUS_TOPIC, STRIKE_TOPIC
 from poke_interfaces_py.qos import qos_for
+from poke_interfaces_py.stamps import IncreasingStamps
 from poke_interfaces_py.strike_interface import (
     StrikeRefusal, final_pose_of, refusal_of, strike_id_of, strike_state_of, strike_to_msg,
 )
@@ -69,7 +72,7 @@ class DriverClient:
         self.last_heard = -float('inf')
         """Monotonic time of the driver's latest object pose or strike status."""
         self._strike: _Strike | None = None
-        self._last_strike_id = 0
+        self._strike_ids = IncreasingStamps()
         self._strike_pub = node.create_publisher(MultiDOFJointTrajectory, STRIKE_TOPIC,
                                                  qos_for(STRIKE_TOPIC))
         node.create_subscription(PoseStamped, OBJECT_POSE_TOPIC, self._on_object_pose,
@@ -132,9 +135,8 @@ class DriverClient:
              time.monotonic() + t.driver_timeout_s,
              f'the arm driver is not connected: nothing subscribes to {STRIKE_TOPIC} '
              f'or publishes on {STRIKE_STATUS_TOPIC}')
-        self._last_strike_id = max(self._node.get_clock().now().nanoseconds,
-                                   self._last_strike_id + 1)
-        strike = _Strike(self._last_strike_id, time.monotonic())
+        strike = _Strike(self._strike_ids.stamp(self._node.get_clock().now().nanoseconds),
+                         time.monotonic())
         with self._changed:
             self._strike = strike
         self._strike_pub.publish(strike_to_msg(action, ns_to_stamp(strike.strike_id)))
@@ -166,14 +168,16 @@ class DriverClient:
 
     def pose_after(self, after: float, wait: Wait, published_after_ns: int = 0) -> PlanarPose:
         """The first object pose received at or after monotonic time `after` (and stamped
-        at or after `published_after_ns`)."""
+        at or after `published_after_ns` of the node's clock, unless that clock has gone back
+        since: a restarted simulator's /clock starts its stamps over)."""
         limit = self.timeouts.driver_timeout_s
 
         def fresh() -> PoseStamped | None:
             if self._pose is None or self._pose_time < after:
                 return None
-            return self._pose if stamp_to_ns(self._pose.header.stamp) >= published_after_ns \
-                else None
+            restarted = self._node.get_clock().now().nanoseconds < published_after_ns
+            return self._pose if restarted or \
+                stamp_to_ns(self._pose.header.stamp) >= published_after_ns else None
 
         msg = wait(fresh, max(after, time.monotonic()) + limit,
                    f'no object pose on {OBJECT_POSE_TOPIC} for {limit:g} s: the arm '

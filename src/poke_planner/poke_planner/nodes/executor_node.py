@@ -10,7 +10,9 @@ and `DriverClient` (the arm driver). For every goal:
    tilted quaternion) ends FAILED with the check's reason.
 2. The start: once no strike of an earlier goal is still running, the next object pose on
    OBJECT_POSE_TOPIC. Already in the goal region → SUCCEEDED.
-3. PLANNING: plan_poke with that pose as an explicit start (frame 'world'), not frame ''.
+3. PLANNING: plan_poke with that pose as an explicit start (frame 'world'), not frame '',
+   stamped with the node's clock, 1 ns after the previous request if it has not moved
+   (`IncreasingStamps`: the stamp is the request's id, echoed by the planner).
    The plan then starts exactly at the pose the executor compares against, also when
    replanning from a pose the driver reported, and the request does not depend on which
    pose the planner happened to receive last. The request's tolerance is the
@@ -49,6 +51,10 @@ world of the planner's `scenario`, read once from the planner node's parameters)
 before every plan request the planner's `object_friction`, `object_mass` and their `_std`
 are set to the estimate through its parameter services. Each goal starts from the prior.
 
+Time: stamps come from the node's clock (simulated time under `use_sim_time`), every
+timeout and duration (planning, execution and task times too) from the steady clock, so a
+simulated clock that runs fast (real_time_factor 0) or stops changes no timeout.
+
 Threads: callbacks only record what arrived and wake the worker thread, which runs one goal
 at a time; every wait of the worker is bounded and woken by callbacks, so cancel and new
 goals are answered while it plans or executes. Callbacks share one ReentrantCallbackGroup
@@ -79,7 +85,7 @@ from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 
 from poke_interfaces_py.conversions import (
-    executor_status, planar_pose_to_pose_stamped, status_to_diagnostic,
+    executor_status, ns_to_stamp, planar_pose_to_pose_stamped, status_to_diagnostic,
 )
 from poke_interfaces_py.domain import ExecutorState, FailureCause, Level
 from poke_interfaces_py.health import HealthPublisher
@@ -95,6 +101,7 @@ from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.settings import SettingError, setting, setting_specs
 from poke_interfaces_py.spinning import run_node
+from poke_interfaces_py.stamps import IncreasingStamps
 from poke_interfaces_py.validation import ContractError, validate_pose_stamped
 from poke_planner.execution.goal_run import GoalRun
 from poke_planner.execution.object_estimate import EstimatorSettings, ObjectEstimator
@@ -222,6 +229,7 @@ class ExecutorNode(Node):
         self._queue: collections.deque[_Ticket] = collections.deque()
         self._current: _Ticket | None = None
         self._stopping = False
+        self._request_stamps = IncreasingStamps()
 
         group = ReentrantCallbackGroup()
         self._status_pub = self.create_publisher(
@@ -332,8 +340,9 @@ class ExecutorNode(Node):
                     if estimator is not None:
                         self._planner.set_object_model(estimator.planning_model(p.model_step),
                                                        p.planner_wait_s, wait)
+                    stamp = self._request_stamps.stamp(self.get_clock().now().nanoseconds)
                     request_start = planar_pose_to_pose_stamped(
-                        run.observed, self.get_clock().now().to_msg(), self._driver.object_height)
+                        run.observed, ns_to_stamp(stamp), self._driver.object_height)
                     plan = self._planner.request_plan(
                         request_start, ticket.msg, p.goal_tolerance, p.planner_wait_s,
                         p.planner_timeout_s, wait)

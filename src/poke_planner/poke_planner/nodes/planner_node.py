@@ -12,6 +12,8 @@ A thin adapter around the ROS-free planning library (SPEC §5): it turns a reque
 - on success the plan on /poke_planner/path and /poke_planner/poke_sequence with one
   header.stamp; the planning graph on /poke_planner/graph whenever the planner searched
   (SUCCESS, and also TIMEOUT or NO_PLAN, where the graph shows how far the search got).
+  Answers are stamped with the node's clock (simulated time under `use_sim_time`), 1 ns
+  apart when it has not moved (`IncreasingStamps`), so that no two plans share a stamp.
 
 /poke_planner/cancel (Trigger) abandons the request being planned: the search stops at its
 next termination check and the request is answered with an empty plan, NO_PLAN and
@@ -89,7 +91,8 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from poke_interfaces_py.conversions import (
-    plan_to_path, plan_to_poke_sequence, planner_status, stamp_to_ns, status_to_diagnostic,
+    ns_to_stamp, plan_to_path, plan_to_poke_sequence, planner_status, stamp_to_ns,
+    status_to_diagnostic,
 )
 from poke_interfaces_py.domain import Level, PlanarPose, PlanResult
 from poke_interfaces_py.health import HealthPublisher
@@ -106,6 +109,7 @@ from poke_interfaces_py.reasons import PLANNER_BUSY, PLANNER_NO_POSE, PLANNING_C
 from poke_interfaces_py.scenario import GoalRegion, Scenario
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.settings import SettingError, SettingSpec, setting, setting_specs
+from poke_interfaces_py.stamps import IncreasingStamps
 from poke_interfaces_py.spinning import run_node
 from poke_interfaces_py.validation import (
     ContractError, validate_pose_stamped, validate_tolerance,
@@ -213,6 +217,7 @@ class PlannerNode(Node):
         self._cancel = threading.Event()  # set by /poke_planner/cancel while busy
         self._latest_pose: PoseStamped | None = None
         self._last_answer: dict[str, object] = {}  # key values of the last status, for health
+        self._stamps = IncreasingStamps()  # answers are stamped on several threads
 
         group = ReentrantCallbackGroup()
         self._health = HealthPublisher(self, group)
@@ -393,7 +398,7 @@ class PlannerNode(Node):
                 **flags: bool) -> GetPlan.Response:
         """Fill the response and publish plan, graph and status; the status goes last. `flags`
         (busy, canceled, internal_error) go into the status."""
-        stamp = self.get_clock().now().to_msg()
+        stamp = ns_to_stamp(self._stamps.stamp(self.get_clock().now().nanoseconds))
         height = self.scenario.object.half_height
         response.plan.header = Header(stamp=stamp, frame_id=WORLD_FRAME)
         if result.plan is not None:

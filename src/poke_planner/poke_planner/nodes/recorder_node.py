@@ -8,8 +8,10 @@ topic with `raw=True` — the callback gets the CDR bytes as they arrived, nothi
 deserialized and serialized again — using the topic's contract QoS, so latched topics
 (transient local) also deliver the message published before the recorder started; /rosout
 too, whose publishers keep each node's last 10 s of log lines. Each message is written with
-its receive time. The bag is closed (index and metadata.yaml written) on Ctrl-C and on
-SIGTERM alike; see `main`.
+its receive time by the node's clock: with `use_sim_time: true` the simulated time of the
+sim bridge's /clock (0 until the first one arrives), so that a bag of a run at
+real_time_factor 0 has the simulated timeline. The bag is closed (index and metadata.yaml
+written) on Ctrl-C and on SIGTERM alike; see `main`.
 
 So that a bag explains itself (`recording.run_metadata`), its metadata gets the project's
 version and the start time at once, and every node of `nodes` its parameters as soon as
@@ -27,6 +29,7 @@ from datetime import datetime, timezone
 from functools import partial
 from pathlib import Path
 
+from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -128,7 +131,10 @@ class RecorderNode(Node):
         self._health = HealthPublisher(self, counters=lambda: {
             'messages': sum(self.bag.counts().values())})
         self._report_health()
-        self._poll_timer = self.create_timer(POLL_S, self._poll_parameters)
+        # Steady, not the node's clock: under use_sim_time that stands at 0 until the sim
+        # bridge's /clock arrives, and the recorder starts first.
+        self._poll_timer = self.create_timer(POLL_S, self._poll_parameters,
+                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'recording {len(parameters.topics)} topics into {self.bag.path}')
 
     def _read_parameters(self) -> RecorderParameters:

@@ -64,13 +64,16 @@ Overrides = dict[str, dict[str, object]]
 def stack_nodes(scenario: Scenario, real_time_factor: float,
                 disturbance_seed: int | None = None,
                 bag_dir: Path | None = None, overrides: Overrides | None = None, *,
-                use_sim_time: bool = False) -> list[NodeSpec]:
+                use_sim_time: bool = True) -> list[NodeSpec]:
     """The nodes of one stack in start order: the recorder (if `bag_dir`) first.
 
     Sim bridge and planner load the scenario's own file; the executor tests success against
     the scenario's goal tolerance. `disturbance_seed` not None enables the sim bridge's
-    disturbance with that seed; `use_sim_time` makes the nodes other than the sim bridge
-    follow its /clock; `overrides` adds or replaces parameters of any node.
+    disturbance with that seed; `use_sim_time` (the default) puts the nodes other than the sim
+    bridge on its /clock: the sim bridge stamps everything with simulated time, so their
+    stamps and a bag's timeline are the simulated ones, also when it runs faster than the wall
+    (real_time_factor 0); without it the executor would take every pose for a stale one.
+    `overrides` adds or replaces parameters of any node.
     This is the one list of the stack's nodes: `running_stack` and poke_stack.launch.py
     start what it returns.
     """
