@@ -24,9 +24,10 @@ import poke_planner.planning
 
 pytestmark = pytest.mark.unit
 
-ROS_SIDE = {'conversions', 'health', 'parameters', 'qos', 'spinning', 'strike_interface',
-            'validation'}
-"""poke_interfaces_py's modules that speak ROS: message conversions and rclpy helpers."""
+ROS_SIDE = {'conversions', 'health', 'markers', 'parameters', 'qos', 'spinning',
+            'strike_interface', 'validation'}
+"""poke_interfaces_py's modules that speak ROS: message conversions (RViz markers too) and
+rclpy helpers."""
 
 _PROBE = '''
 import importlib, json, sys

@@ -20,9 +20,12 @@ PLANNER_GRAPH_TOPIC = '/poke_planner/graph'
 EXECUTOR_STATUS_TOPIC = '/poke_executor/status'
 EXECUTOR_CANCEL_SERVICE = '/poke_executor/cancel'
 SIM_RESET_SERVICE = '/poke_sim/reset'
-# SPEC §5's additions: planning can be abandoned; every node reports its health (REP 107).
+# SPEC §5's additions: planning can be abandoned; every node reports its health (REP 107);
+# the sim bridge shows its scene and the object to RViz.
 PLANNER_CANCEL_SERVICE = '/poke_planner/cancel'
 DIAGNOSTICS_TOPIC = '/diagnostics'
+SCENE_TOPIC = '/poke_sim/scene'
+OBJECT_MARKER_TOPIC = '/poke_sim/object_marker'
 # ROS 2's own topics a bag of a run holds too: every node's log lines; the simulated time.
 ROSOUT_TOPIC = '/rosout'
 CLOCK_TOPIC = '/clock'
@@ -37,6 +40,7 @@ TOPICS = (
     EXECUTOR_STATUS_TOPIC, STRIKE_TOPIC, STRIKE_STATUS_TOPIC, DIAGNOSTICS_TOPIC,
     ROSOUT_TOPIC,
     CLOCK_TOPIC,
+    SCENE_TOPIC, OBJECT_MARKER_TOPIC,
 )
 SERVICES = (PLAN_POKE_SERVICE, EXECUTOR_CANCEL_SERVICE, SIM_RESET_SERVICE,
             PLANNER_CANCEL_SERVICE)

@@ -28,6 +28,8 @@ SPEC_NAMES = {
     'DIAGNOSTICS_TOPIC': '/diagnostics',
     'ROSOUT_TOPIC': '/rosout',
     'CLOCK_TOPIC': '/clock',
+    'SCENE_TOPIC': '/poke_sim/scene',
+    'OBJECT_MARKER_TOPIC': '/poke_sim/object_marker',
 }
 
 
@@ -80,10 +82,12 @@ def test_profile_settings(profile, durability, depth):
     (names.PLANNER_POKE_SEQUENCE_TOPIC, qos.LATCHED),
     (names.PLANNER_GRAPH_TOPIC, qos.LATCHED),
     (names.EXECUTOR_STATUS_TOPIC, qos.LATCHED),
+    (names.SCENE_TOPIC, qos.LATCHED),
     (names.PLANNER_STATUS_TOPIC, qos.STATUS),
     (names.STRIKE_STATUS_TOPIC, qos.STATUS),
     (names.OBJECT_POSE_TOPIC, qos.POSE_STREAM),
     (names.JOINT_STATES_TOPIC, qos.POSE_STREAM),
+    (names.OBJECT_MARKER_TOPIC, qos.POSE_STREAM),
     (names.GOAL_TOPIC, qos.COMMAND),
     (names.STRIKE_TOPIC, qos.COMMAND),
     (names.DIAGNOSTICS_TOPIC, qos.HEALTH),

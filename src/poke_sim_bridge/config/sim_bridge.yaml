@@ -8,8 +8,13 @@ sim_bridge_node:
     # Simulated seconds per wall-clock second while a strike runs: 1.0 paces strikes like the
     # hardware, larger is faster, 0.0 runs as fast as possible.
     real_time_factor: 1.0
-    # Rate (Hz) of /poke/object_pose and /joint_states, busy or idle; at least 30.
+    # Rate (Hz) of /poke/object_pose, /poke_sim/object_marker and /joint_states, busy or
+    # idle, in simulated time (at real_time_factor 0 a strike's poses come faster than that on
+    # the wall, at the rate per simulated second); at least 30.
     pose_rate_hz: 50.0
+    # Robot 1's reach (m) drawn in /poke_sim/scene: keep it the planner's arm_reach
+    # (planner.yaml), the reach the planner plans with.
+    arm_reach: 0.85
     # Show the PyBullet GUI (needs a display).
     gui: false
     # The sim-to-real gap: object friction and mass drawn once per run (start and every

@@ -7,10 +7,28 @@ joint states at `pose_rate_hz`, and SIM_RESET_SERVICE starts a new run from the 
 start (refused while a strike runs). With `disturbance.enabled` it stands in for the
 sim-to-real gap (`poke_sim_bridge.disturbance`). Parameters: config/sim_bridge.yaml.
 
+Simulated time: like a simulator it publishes its timeline on /clock (`sim_clock.SimClock`):
+from 0 at start-up, with the wall's pace while no strike's physics runs and by the physics'
+simulated time while one does, so at real_time_factor 0 a strike that lasts 2.2 s takes 2.2
+s of simulated time however fast it computes. /clock goes out every CLOCK_PERIOD_NS of
+simulated time (100 Hz), the object pose and joint states every 1/pose_rate_hz of it, and
+every stamp of this node (poses, joint states, markers, /diagnostics) is that time, so a
+bag of the other nodes run with `use_sim_time: true` has the simulated timeline. Its timers
+run on the steady clock: `use_sim_time` set on this node too (a launch file setting it for
+every node) changes nothing.
+
+RViz: the scene (`scene_markers`: table, obstacles, divider, the scenario's goal region,
+robot bases, robot 1's reach of `arm_reach`) goes out once, latched, on SCENE_TOPIC; a reset
+draws new dynamics, never new geometry, so nothing in it changes. The object's box goes
+out with every tracked pose on OBJECT_MARKER_TOPIC, a stream of its own so that the static
+scene is not sent again at the pose rate.
+
 Threads: PyBullet is not thread-safe, so one worker thread owns the world once the node is
 up; strikes and resets are jobs on its queue. After every physics step the worker stores a
-snapshot of the state that the publishing timer reads, so publication never waits for the
-physics and keeps its rate whether a strike runs or not.
+snapshot of the state. Publication is due by simulated time: while a strike's physics runs
+the worker publishes after the step that made it due; otherwise a steady timer does, from
+the latest snapshot, so it never waits for the physics. One lock orders the two, so /clock
+and every stream's stamps only go forward.
 """
 from __future__ import annotations
 
@@ -27,21 +45,25 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
+from visualization_msgs.msg import Marker, MarkerArray
 
 from poke_interfaces_py.conversions import (
-    planar_pose_to_pose_stamped, stamp_to_ns, status_to_diagnostic,
+    ns_to_stamp, planar_pose_to_pose_stamped, stamp_to_ns, status_to_diagnostic,
 )
 from poke_interfaces_py.domain import Level, PlanarPose, PokeAction, StrikeState
 from poke_interfaces_py.health import HealthPublisher
 from poke_interfaces_py.names import (
-    JOINT_STATES_TOPIC, OBJECT_POSE_TOPIC, SIM_RESET_SERVICE, STRIKE_STATUS_TOPIC, STRIKE_TOPIC,
+    CLOCK_TOPIC, JOINT_STATES_TOPIC, OBJECT_MARKER_TOPIC, OBJECT_POSE_TOPIC, SCENE_TOPIC,
+    SIM_RESET_SERVICE, STRIKE_STATUS_TOPIC, STRIKE_TOPIC,
 )
 from poke_interfaces_py.outcome import InfeasibleKind, Infeasibility, PokeOutcome
 from poke_interfaces_py.parameters import declare_settings
@@ -60,6 +82,8 @@ from poke_sim_bridge.disturbance import (
 )
 from poke_sim_bridge.panda import ARM_JOINTS
 from poke_sim_bridge.poke import PokeSimulator, StepHook
+from poke_sim_bridge.scene_markers import object_marker, scene_markers
+from poke_sim_bridge.sim_clock import NS_PER_S, SimClock, Ticker
 from poke_sim_bridge.world import PokeWorld
 
 JOINT_NAMES = tuple(f'panda_joint{joint + 1}' for joint in ARM_JOINTS)
@@ -69,6 +93,11 @@ NODE_NAME = 'sim_bridge_node'
 RESET_TIMEOUT_S = 30.0
 SEEN_STRIKE_IDS = 10_000
 """Strike ids remembered to refuse duplicates: far more than the strikes of any goal."""
+CLOCK_PERIOD_NS = 10_000_000
+"""/clock every 10 ms of simulated time: twice the default pose rate, so that a node's
+clock (which stands still between two /clock messages) tells successive poses apart. During
+a strike at real_time_factor 0 that is a few thousand messages per wall second, for a
+tenth of a second or so."""
 
 
 @dataclass(frozen=True)
@@ -113,7 +142,11 @@ class SimBridgeParameters:
         1.0, 'simulated seconds per wall-clock second: 1.0 paces strikes like the hardware, '
         'larger is faster, 0 is as fast as possible', 0.0, 1000.0)
     pose_rate_hz: float = setting(
-        50.0, 'rate of object pose and joint state messages (Hz)', 30.0, 1000.0)
+        50.0, 'rate of object pose and joint state messages (Hz of simulated time)',
+        30.0, 1000.0)
+    arm_reach: float = setting(
+        0.85, f"robot 1's reach drawn in {SCENE_TOPIC} (m): the planner's arm_reach",
+        0.1, 3.0)
     gui: bool = setting(False, 'show the PyBullet GUI')
 
 
@@ -136,7 +169,11 @@ class SimBridgeNode(Node):
         self._half_height = self._scenario.object.half_height
         self._run_rng, self._pose_rng = generators(self._disturbance)
         self._runs = 0
-        self._measured: collections.deque[tuple[float, PlanarPose]] = collections.deque()
+        self._clock = SimClock()
+        self._publishing = threading.Lock()  # orders publications by simulated time
+        state_period_ns = round(NS_PER_S / self._pose_rate_hz)
+        self._clock_ticks, self._state_ticks = Ticker(CLOCK_PERIOD_NS), Ticker(state_period_ns)
+        self._measured: collections.deque[tuple[int, PlanarPose]] = collections.deque()
         self._start_run()  # the worker does not exist yet: this thread may touch PyBullet
 
         self._lock = threading.Lock()
@@ -148,17 +185,24 @@ class SimBridgeNode(Node):
         self._jobs: queue.Queue[Callable[[], None] | None] = queue.Queue()
 
         commands = ReentrantCallbackGroup()
+        self._clock_pub = self.create_publisher(ClockMsg, CLOCK_TOPIC, qos_for(CLOCK_TOPIC))
         self._pose_pub = self.create_publisher(
             PoseStamped, OBJECT_POSE_TOPIC, qos_for(OBJECT_POSE_TOPIC))
         self._joint_pub = self.create_publisher(
             JointState, JOINT_STATES_TOPIC, qos_for(JOINT_STATES_TOPIC))
+        self._object_marker_pub = self.create_publisher(
+            Marker, OBJECT_MARKER_TOPIC, qos_for(OBJECT_MARKER_TOPIC))
         self._status_pub = self.create_publisher(
             DiagnosticStatus, STRIKE_STATUS_TOPIC, qos_for(STRIKE_STATUS_TOPIC))
+        self._scene_pub = self.create_publisher(MarkerArray, SCENE_TOPIC, qos_for(SCENE_TOPIC))
         self.create_subscription(MultiDOFJointTrajectory, STRIKE_TOPIC, self._on_strike,
                                  qos_for(STRIKE_TOPIC), callback_group=commands)
         self.create_service(Trigger, SIM_RESET_SERVICE, self._on_reset, callback_group=commands)
-        self.create_timer(1.0 / self._pose_rate_hz, self._publish_state)
-        self._health = HealthPublisher(self)
+        self.create_timer(min(CLOCK_PERIOD_NS, state_period_ns) / NS_PER_S, self._publish_due,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._health = HealthPublisher(self, stamp=self._stamp)
+        self._scene_pub.publish(scene_markers(self._scenario, parameters.arm_reach,
+                                              self._stamp()))
 
         self._worker = threading.Thread(target=self._work, name='pybullet_worker')
         self._worker.start()
@@ -211,25 +255,39 @@ class SimBridgeNode(Node):
             response.success, response.message = False, f'reset failed: {exc}'
         return response
 
-    def _publish_state(self) -> None:
-        """Publish the latest snapshot as the tracked object pose and the joint states."""
+    # --- publication (the steady timer, and the worker during a strike's physics) ---------
+    def _publish_due(self) -> None:
+        """Publish /clock and the state if their period of simulated time has passed."""
+        with self._publishing:
+            now_ns = self._clock.now_ns()
+            if self._clock_ticks.due(now_ns):
+                self._clock_pub.publish(ClockMsg(clock=ns_to_stamp(now_ns)))
+            if self._state_ticks.due(now_ns):
+                self._publish_state(now_ns)
+
+    def _publish_state(self, now_ns: int) -> None:
+        """Publish the latest snapshot as the tracked object pose (and its box) and the joint
+        states, stamped `now_ns` (under the publishing lock)."""
         snapshot = self._snapshot
-        stamp = self._now()
         # numpy Generators lock internally, so the worker may draw from _pose_rng meanwhile.
-        pose = noisy_pose(self._tracked(snapshot.pose), self._disturbance, self._pose_rng)
-        self._pose_pub.publish(planar_pose_to_pose_stamped(pose, stamp, self._half_height))
+        pose = noisy_pose(self._tracked(snapshot.pose, now_ns), self._disturbance,
+                          self._pose_rng)
+        self._pose_pub.publish(planar_pose_to_pose_stamped(pose, ns_to_stamp(now_ns),
+                                                           self._half_height))
+        self._object_marker_pub.publish(object_marker(self._scenario.object, pose,
+                                                      ns_to_stamp(now_ns)))
         joints = JointState(name=list(JOINT_NAMES), position=snapshot.joint_positions,
                             velocity=snapshot.joint_velocities)
-        joints.header.stamp = stamp
+        joints.header.stamp = ns_to_stamp(now_ns)
         self._joint_pub.publish(joints)
 
-    def _tracked(self, pose: PlanarPose) -> PlanarPose:
-        """The pose the tracker reports now: `pose` as it was pose_latency_s ago (timer thread
-        only)."""
-        latency = self._disturbance.pose_latency_s if self._disturbance.enabled else 0.0
-        now = time.monotonic()
-        self._measured.append((now, pose))
-        while len(self._measured) > 1 and self._measured[1][0] <= now - latency:
+    def _tracked(self, pose: PlanarPose, now_ns: int) -> PlanarPose:
+        """The pose the tracker reports at `now_ns`: `pose` as it was pose_latency_s of
+        simulated time before (under the publishing lock)."""
+        latency_ns = round(self._disturbance.pose_latency_s * NS_PER_S) \
+            if self._disturbance.enabled else 0
+        self._measured.append((now_ns, pose))
+        while len(self._measured) > 1 and self._measured[1][0] <= now_ns - latency_ns:
             self._measured.popleft()
         return self._measured[0][1]
 
@@ -283,6 +341,7 @@ class SimBridgeNode(Node):
         except Exception as exc:  # a simulator fault fails the strike, not the node
             outcome, error = PokeOutcome(final_pose=None), f'simulator error: {exc!r}'
         finally:
+            self._clock.physics_ended()
             self._release()  # before the terminal status: the next strike may follow at once
         self._report_outcome(strike_id, outcome, error, friction)
 
@@ -311,14 +370,21 @@ class SimBridgeNode(Node):
         self._report(strike_id, state, reason, final_pose, **extra)
 
     def _paced_step(self) -> StepHook:
-        """An on_step hook for one strike: snapshot the state and pace sim time to the wall."""
-        start = time.monotonic()
+        """An on_step hook for one strike: snapshot the state, move the simulated clock to
+        the step, publish what that made due and, at real_time_factor > 0, pace the physics
+        to the wall from its first step on."""
+        start: float | None = None  # wall time the physics began, as the pacing counts it
 
         def on_step(sim_time: float) -> None:
+            nonlocal start
             if self._stop.is_set():
                 raise _Stopped
             self._take_snapshot()
+            self._clock.physics_step(sim_time)
+            self._publish_due()
             if self._real_time_factor > 0.0:
+                if start is None:  # the first step: on time by definition
+                    start = time.monotonic() - sim_time / self._real_time_factor
                 delay = start + sim_time / self._real_time_factor - time.monotonic()
                 if delay > 0.0 and self._stop.wait(delay):
                     raise _Stopped
@@ -348,8 +414,9 @@ class SimBridgeNode(Node):
         self._status_pub.publish(
             status_to_diagnostic(strike_status(strike_id, state, reason, final_pose, **extra)))
 
-    def _now(self) -> Time:
-        return self.get_clock().now().to_msg()
+    def _stamp(self) -> Time:
+        """The simulated time now, as a stamp."""
+        return ns_to_stamp(self._clock.now_ns())
 
     def destroy_node(self) -> None:
         """Stop the worker (abandoning a running strike) before the node goes away."""

@@ -9,7 +9,7 @@ from rcl_interfaces.msg import Log
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
-from visualization_msgs.msg import MarkerArray
+from visualization_msgs.msg import Marker, MarkerArray
 
 from poke_interfaces_py import names
 
@@ -27,6 +27,8 @@ TOPIC_TYPES: dict[str, type] = {
     names.DIAGNOSTICS_TOPIC: DiagnosticArray,
     names.ROSOUT_TOPIC: Log,
     names.CLOCK_TOPIC: Clock,
+    names.SCENE_TOPIC: MarkerArray,
+    names.OBJECT_MARKER_TOPIC: Marker,
 }
 """Message type of every topic of `names.TOPICS`."""
 
