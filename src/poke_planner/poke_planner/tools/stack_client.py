@@ -344,9 +344,11 @@ class StackClient:
         self.wait_ready()
 
     def start_recorder(self, bag_dir: Path) -> None:
-        """Record every topic of the stack into `bag_dir` from now on."""
+        """Record every topic of the stack into `bag_dir` from now on, on the sim bridge's
+        timeline (use_sim_time, as `stack_session.stack_nodes` starts the recorder)."""
         self.stack.start(NodeSpec('poke_planner', RECORDER,
-                                  parameters={'output': str(bag_dir)}), RECORDER)
+                                  parameters={'output': str(bag_dir), 'use_sim_time': True}),
+                         RECORDER)
         self.wait_ready()
 
     def stop_recorder(self) -> int | None:
