@@ -20,13 +20,15 @@ ROSDEP_KEYS = {
     'pybullet': 'python3-pybullet-pip', 'pybullet_data': 'python3-pybullet-pip',
     'rosbags': 'python3-rosbags-pip',
     'pytest': 'python3-pytest', 'hypothesis': 'python3-hypothesis',
-    'distributed': 'python3-distributed', 'tqdm': 'python3-tqdm',
+    'tqdm': 'python3-tqdm',
 }
 """rosdep keys of the Python modules that are not ROS packages (rosdep's python.yaml)."""
 
-OPTIONAL_EXTRAS = {'ompl'}
-"""Modules the code imports only where they are installed: OMPL's planners (ompl_*), from
-requirements-ompl.txt. No node needs them and no rosdep key installs the PyPI wheel."""
+OPTIONAL_EXTRAS = {'ompl', 'distributed'}
+"""Modules only benchmark tools import, from the workspace's pinned requirements: OMPL's
+planners (ompl_*, requirements-ompl.txt) and Dask distributed (make bench-table). No node
+needs them, and no rosdep key is known to install them: a key that does not exist would make
+`rosdep install` fail for everyone, so none is declared."""
 
 
 def imported_top_modules(paths: list[Path]) -> set[str]:
