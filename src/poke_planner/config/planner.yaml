@@ -135,6 +135,13 @@ planner_node:
     # friction estimate was within 1-3 % after two S1 pokes in 6 of 8 noisy trials). Under
     # the prior's +-30 % no last poke into S6's goal, beyond the reach, would pass.
     robust_learnt_spread: 0.05
+    # Longest search (s) for a plan that passes those checks; the rest of the budget then
+    # plans for the nominal object (nominal_fallback: the executor learns the object from the
+    # pokes and replans). The robust search's time has a heavy tail: S6 from 12 starts within
+    # 3 mm and 0.025 rad of its start (seed 0) took 3.1-20.4 s in 9 and over 60 s in 3,
+    # where the nominal search took 1.1-6.8 s from all 12. 20 s: past every robust success
+    # of that sample, far short of the 240 s budget.
+    robust_time_s: 20.0
 
     # --- pokerrt_star and informed_pokerrt -----------------------------------------------------
     # Random pokes simulated for the displacement data set (rewiring radius and delta-q

@@ -179,3 +179,12 @@ def test_when_no_plan_holds_under_the_samples_the_nominal_plan_is_returned_and_m
     assert result.succeeded, result.reason
     assert result.stats.nominal_fallback
     assert 0.0 <= result.stats.predicted_success <= 1.0  # still judged under the samples
+
+
+def test_a_robust_search_out_of_its_time_falls_back_to_the_nominal_plan_within_the_budget():
+    # robust_time_s 0: the robust search stops at once; the nominal one has the budget left.
+    result = solved_under_spread(make_planner('pokerrt', S1, SimPropagator, PlannerSettings(
+        time_budget_s=60.0, robust_samples=8, robust_time_s=0.0)))
+    assert result.succeeded, result.reason
+    assert result.stats.nominal_fallback
+    assert result.stats.planning_time_s < 60.0

@@ -14,7 +14,9 @@ import numpy as np
 
 from poke_interfaces_py.domain import PlanarPose, PlanResult
 from poke_interfaces_py.scenario import Scenario
-from poke_planner.planning.problem import PlanningProblem, PlanningResult, PlanningStats, Termination
+from poke_planner.planning.problem import (
+    CutShort, PlanningProblem, PlanningResult, PlanningStats, Termination,
+)
 from poke_planner.planning.propagator import PropagatorFactory
 from poke_planner.planning.robustness import (
     ObjectSamples, ObjectUncertainty, OutcomeCheck, learnt,
@@ -100,12 +102,18 @@ class Planner(abc.ABC):
         samples = ObjectSamples.draw(self.settings.robust_samples,
                                      np.random.default_rng([seed, SAMPLES_STREAM]))
         robust = self.outcome_check = self._outcome_check(problem, samples)
-        result = self._solve(problem, termination, np.random.default_rng(seed))
+        # The robust search gets robust_time_s: from some starts its time has a heavy tail
+        # (S6 from starts within 3 mm of each other: 3 to 20 s, or over 60 s; 1 to 7 s
+        # nominally), and a nominal plan in time beats no plan.
+        searching = termination if robust.is_nominal else \
+            CutShort(termination, self.settings.robust_time_s)
+        result = self._solve(problem, searching, np.random.default_rng(seed))
         if result.plan is None and not robust.is_nominal and not result.unmovable \
                 and not termination.out_of_time():
-            # No plan holds under the samples (near the edge of the reach, say): a nominal
-            # plan, with its predicted success below robust_fraction, is still better than
-            # none, since the executor learns the object from its pokes and replans.
+            # No plan holds under the samples (near the edge of the reach, say) or none was
+            # found in robust_time_s: a nominal plan, with its predicted success below
+            # robust_fraction, is still better than none, since the executor learns the
+            # object from its pokes and replans.
             self.outcome_check = self._outcome_check(problem, ObjectSamples())
             result = self._solve(problem, termination, np.random.default_rng(seed))
             result.stats.nominal_fallback = True

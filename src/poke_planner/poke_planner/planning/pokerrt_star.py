@@ -31,23 +31,11 @@ from poke_interfaces_py.scenario import Scenario
 from poke_planner.planning.models.poke_dataset import PokeDataset, load_or_generate
 from poke_planner.planning.pokerrt import MIN_PROGRESS, PokeRRT
 from poke_planner.planning.problem import (
-    PlanningProblem, PlanningResult, PlanningStats, Termination,
+    CutShort, PlanningProblem, PlanningResult, PlanningStats, Termination,
 )
 from poke_planner.planning.propagator import PropagatorFactory
 from poke_planner.planning.settings import PlannerSettings
 from poke_planner.planning.tree import PokeTree, fewest_pokes
-
-
-class _Until(Termination):
-    """A search's termination, ended earlier once `deadline` seconds have elapsed."""
-
-    def __init__(self, termination: Termination, deadline: float) -> None:
-        super().__init__(termination.time_budget_s, termination.max_nodes)
-        self.started = termination.started
-        self._termination, self._deadline = termination, deadline
-
-    def out_of_time(self) -> bool:
-        return self._termination.out_of_time() or self.elapsed() >= self._deadline
 
 
 class PokeRRTStar(PokeRRT):
@@ -85,7 +73,7 @@ class PokeRRTStar(PokeRRT):
             stats.initial_pokes = tree.nodes[goal_nodes[0]].pokes
             found = termination.elapsed()
             refine = min(self.settings.refine_time_s, self.settings.refine_time_fraction * found)
-            goal_nodes += self.grow(tree, problem, _Until(termination, found + refine), rng, stats,
+            goal_nodes += self.grow(tree, problem, CutShort(termination, found + refine), rng, stats,
                                     stop_at_goal=False)
         while goal_nodes:
             best = fewest_pokes(tree, goal_nodes)

@@ -49,6 +49,18 @@ class Termination:
         return self.out_of_time() or num_nodes >= self.max_nodes
 
 
+class CutShort(Termination):
+    """`termination`, ended earlier once `deadline` seconds have elapsed since it started."""
+
+    def __init__(self, termination: Termination, deadline: float) -> None:
+        super().__init__(termination.time_budget_s, termination.max_nodes)
+        self.started = termination.started
+        self._termination, self._deadline = termination, deadline
+
+    def out_of_time(self) -> bool:
+        return self._termination.out_of_time() or self.elapsed() >= self._deadline
+
+
 @dataclass
 class PlanningStats:
     """Counters every planner reports."""

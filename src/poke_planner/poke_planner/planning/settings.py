@@ -121,6 +121,11 @@ class PlannerSettings:
         'relative spread of friction and mass at most assumed for a last poke that follows '
         'other pokes (the executor learns the object from them)',
         0.0, 10.0)
+    robust_time_s: float = setting(
+        20.0,
+        'longest search (s) for a plan that passes the robustness checks; then the rest of the '
+        'time budget plans for the nominal object (nominal_fallback)',
+        0.0, 86400.0)
     # pokerrt_star and informed_pokerrt
     dataset_size: int = setting(
         300,
