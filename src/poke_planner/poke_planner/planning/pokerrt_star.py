@@ -144,7 +144,8 @@ class PokeRRTStar(PokeRRT):
                 tree.active[node] = False
                 return False
             pose = outcome.final_pose
-            tree.reconnect(child, parent, action, pose)
+            if pose != tree.nodes[child].pose:  # moved by a rewiring: the replay's pose wins
+                tree.reconnect(child, parent, action, pose)
         if super().reached(tree, node):
             return True
         tree.active[node] = False

@@ -20,7 +20,7 @@ import threading
 import time
 import traceback
 import zlib
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -173,10 +173,9 @@ def error_row(spec: TrialSpec, reason: str) -> TableTrial:
 
 def _row(spec: TrialSpec, outcome: LoopOutcome, friction: float, mass: float,
          models_s: float) -> TableTrial:
-    o = outcome
-    return TableTrial(
-        spec.planner, spec.scenario.name, spec.trial, spec.seed, spec.disturbance,
-        spec.settings, spec.config.planning_budget_s, o.succeeded,
-        '' if o.failure is None else o.failure.value, o.reason, o.pokes, o.replans, o.plans,
-        o.task_time_s, o.planning_s, o.estimation_s, o.execution_s, o.goal_distance_m,
-        friction, mass, o.friction_estimate, models_s)
+    columns = asdict(outcome)
+    columns['failure'] = '' if outcome.failure is None else outcome.failure.value
+    return TableTrial(planner=spec.planner, scenario=spec.scenario.name, trial=spec.trial,
+                      seed=spec.seed, disturbance=spec.disturbance, settings=spec.settings,
+                      budget_s=spec.config.planning_budget_s, friction=friction, mass=mass,
+                      models_s=models_s, **columns)
