@@ -170,6 +170,48 @@ def test_defaults_are_the_journal_thresholds_and_an_idle_report():
         pytest.approx(2 * math.pi - 6.2)
 
 
+def test_a_replan_without_a_plan_after_a_drift_resumes_the_plan():
+    """Near the edge of the reach a new plan may not exist where the old plan's next poke,
+    sent from where the object rests, still gets there."""
+    run = executing()
+    drifted = near(MIDDLE, dyaw_deg=12.0)
+    assert run.poke_done(drifted, now=3.0) is ExecutorState.REPLANNING
+    assert run.plan_failed('no plan: every node of the tree failed to extend',
+                           FailureCause.NO_PLAN, now=4.0) is ExecutorState.EXECUTING
+    assert 'resuming the plan at poke 2/2' in run.reason
+    assert run.next_action() == reanchor(PLAN.actions[1], MIDDLE, drifted)
+    assert run.poke_done(END, now=5.0) is ExecutorState.SUCCEEDED
+    assert run.report(now=5.0).planning_time_s == pytest.approx(3.0)  # 2 s + 1 s replanning
+
+
+@pytest.mark.parametrize('how, cause', [
+    ('refused', FailureCause.NO_PLAN),    # the refused poke would be refused again
+    ('used up', FailureCause.NO_PLAN),    # no poke of the plan is left
+    ('drift', FailureCause.OUT_OF_REACH),  # no poke can move the object
+    ('drift', FailureCause.TIMEOUT),      # the goal's time is up
+])
+def test_a_replan_without_a_plan_fails_when_nothing_can_be_resumed(how, cause):
+    run = executing()
+    if how == 'refused':
+        run.poke_refused('joint velocity limits exceeded', now=2.5)
+    elif how == 'used up':
+        run.poke_done(MIDDLE, now=3.0)
+        assert run.poke_done(PlanarPose(0.765, 0.055, 0.3), now=4.0) is ExecutorState.REPLANNING
+    else:
+        run.poke_done(near(MIDDLE, dx=0.2), now=3.0)
+    assert run.plan_failed('the planner found no plan', cause, now=4.5) is ExecutorState.FAILED
+    assert run.report(now=4.5).failure == cause.value
+    assert run.reason == 'the planner found no plan'
+
+
+def test_a_resumed_plan_is_resumed_once():
+    run = executing()
+    run.poke_done(near(MIDDLE, dx=0.2), now=3.0)
+    run.plan_failed('no plan', FailureCause.NO_PLAN, now=4.0)
+    assert run.poke_refused('joint velocity limits exceeded', now=4.5) is ExecutorState.REPLANNING
+    assert run.plan_failed('no plan', FailureCause.NO_PLAN, now=5.0) is ExecutorState.FAILED
+
+
 def test_a_refused_poke_replans_from_the_same_pose_until_the_limit():
     run = executing(ExecutionPolicy(max_replans=1))
     assert run.poke_refused('unreachable: striking point is out of reach', now=2.5) \

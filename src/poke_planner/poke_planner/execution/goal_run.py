@@ -13,6 +13,12 @@ it answers with the next state:
 - more than `max_replans` replans → FAILED;
 - otherwise EXECUTING the next poke.
 
+A replan that finds no plan after the object drifted off the
+plan resumes the plan it left (`plan_failed`): near the edge of the arm's reach, where
+drift is most likely, a new plan is often impossible while the old plan's next poke, sent
+from where the object rests, still gets there; failing is never better. After a poke the
+arm refused, or where no poke can move the object, there is nothing to resume: FAILED.
+
 Book-keeping: `pokes_executed` and `replans` count over the whole goal; the time spent in
 PLANNING and REPLANNING adds up to `planning_time_s` and the time spent EXECUTING to
 `execution_time_s`, so task time = planning + execution = the goal's wall time (SPEC §8).
@@ -33,6 +39,9 @@ from poke_planner.execution.policy import ExecutionPolicy, TrackingError
 from poke_planner.execution.report import ExecutionReport
 
 _PLANNING_STATES = (ExecutorState.PLANNING, ExecutorState.REPLANNING)
+RESUMABLE = frozenset({FailureCause.NO_PLAN})
+"""The planner's failures after which the current plan may be resumed (`plan_failed`); not
+TIMEOUT: the goal's time (or planning budget) is up."""
 
 
 class GoalRun:
@@ -53,6 +62,7 @@ class GoalRun:
         self.estimate: ObjectEstimate | None = None  # the object as learnt so far, if learnt
         self.failure: FailureCause | None = None  # why it FAILED, once it has
         self._next_poke = 0
+        self._resumable = False  # replanning after a drift, with pokes of the plan left
         self._clock = now
 
     # --- what happened --------------------------------------------------------------------
@@ -69,7 +79,7 @@ class GoalRun:
         self._require(*_PLANNING_STATES)
         if plan.num_pokes == 0:
             raise ValueError('a plan to execute needs at least one poke')
-        self.plan, self._next_poke = plan, 0
+        self.plan, self._next_poke, self._resumable = plan, 0, False
         return self._enter(ExecutorState.EXECUTING, now,
                            f'executing a plan of {plan.num_pokes} pokes')
 
@@ -109,12 +119,27 @@ class GoalRun:
         else:
             return self._enter(ExecutorState.EXECUTING, now,
                                f'{label} done, {_error_text(self.error)} from the plan')
-        return self._replan(why, now)
+        state = self._replan(why, now)
+        self._resumable = self._next_poke < self.plan.num_pokes
+        return state
+
+    def plan_failed(self, reason: str, cause: FailureCause, now: float) -> ExecutorState:
+        """The planner found no plan (`cause` why, `reason` in its words):
+        EXECUTING the rest of the current plan if the replan was for a drift and pokes of it
+        are left, else FAILED for `cause`."""
+        self._require(*_PLANNING_STATES)
+        if not (self._resumable and cause in RESUMABLE):
+            return self.finish(ExecutorState.FAILED, reason, now, cause)
+        self._resumable = False
+        return self._enter(ExecutorState.EXECUTING, now,
+                           f'{reason}; resuming the plan at poke '
+                           f'{self._next_poke + 1}/{self.plan.num_pokes}')
 
     def poke_refused(self, reason: str, now: float) -> ExecutorState:
         """The arm cannot carry out `next_action` from where the object really rests (out of
         reach, joint limits): nothing moved, so plan again from the same pose."""
         self._require(ExecutorState.EXECUTING)
+        self._resumable = False
         return self._replan(f'the arm refused poke {self._next_poke + 1}: {reason}', now)
 
     def _replan(self, why: str, now: float) -> ExecutorState:

@@ -19,7 +19,9 @@ and `DriverClient` (the arm driver). For every goal:
    `goal_tolerance` parameter (> 0), so planner and executor test the same goal region.
    The pokes come from the latched poke sequence whose header.stamp is the answer's.
    A plan_poke answer without a plan ends FAILED with the reason the planner published on
-   /poke_planner/status (the one whose `request_id` is the request's); a refusal with
+   /poke_planner/status (the one whose `request_id` is the request's), unless it was a
+   replan after a drift with pokes of the plan left: those are resumed
+   (`GoalRun.plan_failed`); a refusal with
    `busy` true is retried until `planner_timeout_s`. A planner that goes away meanwhile
    (its service gone, or its health on /diagnostics silent for `planner_silence_s`) ends the
    goal FAILED at once, naming it; a goal that is preempted or canceled while it is planned
@@ -343,10 +345,16 @@ class ExecutorNode(Node):
                     stamp = self._request_stamps.stamp(self.get_clock().now().nanoseconds)
                     request_start = planar_pose_to_pose_stamped(
                         run.observed, ns_to_stamp(stamp), self._driver.object_height)
-                    plan = self._planner.request_plan(
-                        request_start, ticket.msg, p.goal_tolerance, p.planner_wait_s,
-                        p.planner_timeout_s, wait)
-                    state = run.plan_ready(plan, time.monotonic())
+                    try:
+                        plan = self._planner.request_plan(
+                            request_start, ticket.msg, p.goal_tolerance, p.planner_wait_s,
+                            p.planner_timeout_s, wait)
+                    except GoalEnded as end:
+                        if end.state is not ExecutorState.FAILED:
+                            raise
+                        state = run.plan_failed(end.reason, end.cause, time.monotonic())
+                    else:
+                        state = run.plan_ready(plan, time.monotonic())
                 self._report(run)
         except GoalEnded as end:
             if end.state is ExecutorState.FAILED:

@@ -144,8 +144,10 @@ def run_goal(planner: Planner, run: SimulatedRun, goal: GoalRegion, config: Loop
             if result.succeeded:
                 state = goal_run.plan_ready(result.plan, spent.now)
             else:
-                failure, cause = planning_failure(result)
-                state = goal_run.finish(ExecutorState.FAILED, result.reason, spent.now, cause)
+                cause_of_trial, cause = planning_failure(result)
+                state = goal_run.plan_failed(result.reason, cause, spent.now)
+                if state is ExecutorState.FAILED:
+                    failure = cause_of_trial
     if goal_run.failure is FailureCause.REPLAN_LIMIT:
         failure = TrialFailure.REPLAN_LIMIT
     report = goal_run.report(spent.now)
