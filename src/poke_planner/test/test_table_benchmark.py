@@ -117,6 +117,23 @@ def test_a_rerun_runs_only_the_trials_missing_from_the_csv(tmp_path, capsys):
         'table_pokes.png', 'table_success.png', 'table_task_time.png']
 
 
+def test_generated_scenarios_run_random_trials_each_pooled_in_one_column(tmp_path, capsys):
+    path, budget = tmp_path / 'table.csv', 0.05
+    assert table_benchmark.main([
+        '--trials', '2', '--random-trials', '1', '--scenarios', 's1,random:2:5',
+        '--planners', 'pokerrt', '--workers', '1', '--disturbance', 'basic',
+        '--budget', str(budget), '--csv', str(path), '--figures', '']) == 0
+    out = capsys.readouterr()
+    assert '4 trials, 0 already in' in out.err  # 2 in S1, 1 in each generated scenario
+    assert sorted(p.name for p in (tmp_path / 'scenarios').iterdir()) == [
+        'random5-000.yaml', 'random5-001.yaml']
+    with path.open() as handle:
+        assert sorted(r['scenario'] for r in csv.DictReader(handle)) == [
+            'random5-000', 'random5-001', 's1', 's1']
+    assert '| pokerrt | 0.00 (0/2) | 0.00 (0/2) |' in out.out  # S1, generated (2)
+    assert '1 per generated scenario' in out.out and '| S1 | generated (2) |' in out.out
+
+
 def _trial(planner, scenario, trial, succeeded, task_time_s, pokes):
     return TableTrial(planner, scenario, trial, 0, 'full', '', 240.0, succeeded,
                       '' if succeeded else 'OFF_TABLE', '', pokes, 0, 1, task_time_s,

@@ -1,6 +1,6 @@
 """Table benchmark: the paper's Table I and II, each trial a closed loop without ROS.
 
-    make bench-table TRIALS=20 SCENARIOS=s1,s2,s3 PLANNERS=pokerrt,low_impulse_pokerrt
+    make bench-table TRIALS=20 SCENARIOS=s1,s2,s3,random:20 PLANNERS=pokerrt,low_impulse_pokerrt
     python -m poke_planner.tools.table_benchmark --trials 250 --scenarios s1,s2,s3,s4,s5,s6 \\
         --planners pokerrt,pokerrt_star [--workers 2 | --scheduler tcp://HOST:8786]
 
@@ -13,6 +13,9 @@ planning budget (240 s, the paper's) or a strike loses the object (off the table
 records the cause. The loop runs as the stack is configured: planner.yaml's settings (with
 rollout_workers 1: the trials use the cores) and executor.yaml's policy and estimator,
 `--setting NAME=VALUE` overriding a planner setting for the whole sweep.
+`random:COUNT[:SEED]` stands for generated scenarios (`tools.random_scenarios`, tables
+nobody tuned for; written beside the CSV), `--random-trials` trials each (1 unless given),
+pooled in one column of the tables, "generated (COUNT)".
 
 Trials run on Dask distributed: a LocalCluster of `--workers` processes on this machine, or
 `--scheduler ADDRESS` sends the same sweep to a running Dask scheduler (its workers need this
@@ -44,10 +47,11 @@ from poke_planner.planning import planner_names
 from poke_planner.planning.settings import PlannerSettings
 from poke_planner.tools.closed_loop import PAPER_PLANNING_BUDGET_S, LoopConfig
 from poke_planner.tools.launcher import EXECUTOR, PLANNER, params_file
+from poke_planner.tools import random_scenarios
 from poke_planner.tools.planner_benchmark import planner_settings
 from poke_planner.tools.table_figures import save_figures
 from poke_planner.tools.table_report import (
-    failure_lines, success_table, summarize, table_one, table_two,
+    Cells, failure_lines, success_table, summarize, table_one, table_two,
 )
 from poke_planner.tools.table_trial import (
     TableTrial, TrialSpec, error_row, run_trial, spec_key,
@@ -127,7 +131,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--trials', type=int, default=20, help='trials per planner and scenario')
     parser.add_argument('--scenarios', default='s1,s2,s3,s4,s5,s6',
-                        help='scenario names or files, comma-separated')
+                        help='scenario names, files and random:COUNT[:SEED], comma-separated')
+    parser.add_argument('--random-trials', type=int, default=1,
+                        help='trials per generated scenario (default: 1)')
     parser.add_argument('--planners', default='pokerrt,pokerrt_star',
                         help=f"comma-separated, of {', '.join(planner_names())}")
     parser.add_argument('--workers', type=int, default=2,
@@ -153,11 +159,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     settings = ';'.join(args.setting)
     try:
         config = loop_config(args.budget, settings)
-        scenarios = [load_scenario(name) for name in args.scenarios.split(',')]
+        names = args.scenarios.split(',')
+        paths = random_scenarios.expand(names, args.csv.parent / 'scenarios')
+        scenarios = [load_scenario(path) for path in paths]
     except (ScenarioError, SettingError, FileNotFoundError) as exc:
         parser.error(str(exc))
+    generated = [s.name for path, s in zip(paths, scenarios) if path not in names]
+    columns = {name: f'generated ({len(generated)})' for name in generated}
     specs = [TrialSpec(planner, scenario, trial, args.seed, args.disturbance, settings, config)
-             for scenario in scenarios for planner in planners for trial in range(args.trials)]
+             for scenario in scenarios for planner in planners
+             for trial in range(args.random_trials if scenario.name in columns else args.trials)]
     if args.fresh and args.csv.exists():
         args.csv.unlink()
     try:
@@ -179,24 +190,26 @@ def main(argv: Sequence[str] | None = None) -> int:
                     run_sweep(client, todo, writer, trials)
         except KeyboardInterrupt:
             interrupted = True
-    names = [s.name for s in scenarios]
-    print(report(trials, planners, names, args, interrupted))
+    shown = list(dict.fromkeys(columns.get(s.name, s.name) for s in scenarios))
+    cells = summarize(trials, columns)
+    print(report(cells, planners, shown, args, interrupted))
     if args.figures and trials:
-        paths = save_figures(summarize(trials), planners, names, Path(args.figures),
-                             _subtitle(args))
-        print(f"\nFigures: {', '.join(map(str, paths))}")
+        figures = save_figures(cells, planners, shown, Path(args.figures), _subtitle(args))
+        print(f"\nFigures: {', '.join(map(str, figures))}")
     return 1 if interrupted else 0
 
 
 def _subtitle(args: argparse.Namespace) -> str:
-    return (f'{args.trials} closed-loop trials per cell, disturbance {args.disturbance}, '
+    generated = f' ({args.random_trials} per generated scenario)' \
+        if random_scenarios.PREFIX in args.scenarios else ''
+    return (f'{args.trials} closed-loop trials per cell{generated}, '
+            f'disturbance {args.disturbance}, '
             f'seed {args.seed}, planning budget {args.budget:g} s')
 
 
-def report(trials: list[TableTrial], planners: list[str], scenarios: list[str],
+def report(cells: Cells, planners: list[str], scenarios: list[str],
            args: argparse.Namespace, interrupted: bool) -> str:
-    """The Markdown the sweep prints: its tables and failures."""
-    cells = summarize(trials)
+    """The Markdown the sweep prints: its tables and failures, by planner and column."""
     failures = failure_lines(cells, planners, scenarios) or ['- none']
     extra = f', settings {";".join(args.setting)}' if args.setting else ''
     return '\n'.join([

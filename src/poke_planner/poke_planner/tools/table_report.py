@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import statistics
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from poke_planner.tools.closed_loop import TrialFailure
@@ -48,11 +48,14 @@ def spread(values: Sequence[float]) -> Spread | None:
     return statistics.mean(values), statistics.stdev(values) if len(values) > 1 else 0.0
 
 
-def summarize(trials: Sequence[TableTrial]) -> Cells:
-    """Every (planner, scenario) pair with trials, summarised."""
+def summarize(trials: Sequence[TableTrial], columns: Mapping[str, str] | None = None) -> Cells:
+    """Every (planner, column) pair with trials, summarised; a scenario's column is its name
+    unless `columns` maps it to another (the generated scenarios pooled in one)."""
+    columns = columns or {}
     groups: dict[tuple[str, str], list[TableTrial]] = {}
     for trial in trials:
-        groups.setdefault((trial.planner, trial.scenario), []).append(trial)
+        column = columns.get(trial.scenario, trial.scenario)
+        groups.setdefault((trial.planner, column), []).append(trial)
     cells = {}
     for key, group in groups.items():
         good = [t for t in group if t.succeeded]
