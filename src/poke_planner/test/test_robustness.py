@@ -182,9 +182,14 @@ def test_when_no_plan_holds_under_the_samples_the_nominal_plan_is_returned_and_m
 
 
 def test_a_robust_search_out_of_its_time_falls_back_to_the_nominal_plan_within_the_budget():
-    # robust_time_s 0: the robust search stops at once; the nominal one has the budget left.
+    # robust_time_s 0: the robust search stops at once; the nominal one has the budget left,
+    # and its last poke still lands the goal margin inside the goal region.
+    margin = 0.025
     result = solved_under_spread(make_planner('pokerrt', S1, SimPropagator, PlannerSettings(
-        time_budget_s=60.0, robust_samples=8, robust_time_s=0.0)))
+        time_budget_s=60.0, robust_samples=8, robust_time_s=0.0, robust_goal_margin=margin)))
     assert result.succeeded, result.reason
     assert result.stats.nominal_fallback
     assert result.stats.planning_time_s < 60.0
+    goal = S1.goal
+    landing = result.plan.poses[-1]
+    assert math.dist((landing.x, landing.y), goal.position) <= goal.tolerance - margin

@@ -113,8 +113,10 @@ class Planner(abc.ABC):
             # No plan holds under the samples (near the edge of the reach, say) or none was
             # found in robust_time_s: a nominal plan, with its predicted success below
             # robust_fraction, is still better than none, since the executor learns the
-            # object from its pokes and replans.
-            self.outcome_check = self._outcome_check(problem, ObjectSamples())
+            # object from its pokes and replans. Its last poke still lands robust_goal_margin
+            # inside the goal region, nominally: at the region's edge, as often in S6, a
+            # slightly stickier table strands the object just short of it, beyond reach.
+            self.outcome_check = self._outcome_check(problem, ObjectSamples(), fallback=True)
             result = self._solve(problem, termination, np.random.default_rng(seed))
             result.stats.nominal_fallback = True
         if result.plan is not None:
@@ -124,8 +126,10 @@ class Planner(abc.ABC):
         result.stats.planning_time_s = termination.elapsed()
         return result
 
-    def _outcome_check(self, problem: PlanningProblem, samples: ObjectSamples) -> OutcomeCheck:
-        """The robustness checks of one request (see `robustness`)."""
+    def _outcome_check(self, problem: PlanningProblem, samples: ObjectSamples,
+                       fallback: bool = False) -> OutcomeCheck:
+        """The robustness checks of one request (see `robustness`); the `fallback`'s are
+        nominal but keep the goal margin."""
         base, object_ = self.scenario.poking_robot.base, self.scenario.object
         friction, mass = object_.friction, object_.mass
         later = learnt(friction, mass, self.uncertainty, self.settings.robust_learnt_spread)
@@ -133,7 +137,8 @@ class Planner(abc.ABC):
                             samples.around(friction, mass, self.uncertainty),
                             samples.around(friction, mass, later),
                             self.settings.robust_fraction, (base[0], base[1]),
-                            self.poke_reach(), self.settings.robust_goal_margin)
+                            self.poke_reach(), self.settings.robust_goal_margin,
+                            nominal_margin=fallback)
 
     def poke_reach(self) -> float:
         """Farthest object centre (m from robot 1's base) from which a poke can still move

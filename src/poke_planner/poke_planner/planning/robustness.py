@@ -91,13 +91,16 @@ class OutcomeCheck:
 
     def __init__(self, rollouts: Rollouts, goal: GoalRegion, now: list[Dynamics],
                  later: list[Dynamics], fraction: float, base: tuple[float, float],
-                 reach: float, goal_margin: float = 0.0) -> None:
+                 reach: float, goal_margin: float = 0.0, nominal_margin: bool = False) -> None:
         """`now`: samples for a plan's first poke; `later`: for the pokes after it. A sample
-        counts as reaching the goal `goal_margin` inside its region (at most half of it)."""
+        counts as reaching the goal `goal_margin` inside its region (at most half of it);
+        with `nominal_margin`, the nominal landing must too (without samples: the robust
+        search's nominal fallback)."""
         self._rollouts, self._goal, self._samples = rollouts, goal, (now, later)
         self._target = GoalRegion(goal.position,
                                   goal.tolerance - min(goal_margin, goal.tolerance / 2.0))
         self._fraction, self._base, self._reach = fraction, base, reach
+        self._nominal_target = self._target if nominal_margin else goal
         self._outcomes: dict[tuple[PlanarPose, PokeAction, bool],
                              list[PlanarPose | None]] = {}
         self.checked_pokes = 0
@@ -111,7 +114,7 @@ class OutcomeCheck:
                      first: bool) -> bool:
         """Whether the poke `action` from `start` (the plan's `first` poke or a later one),
         nominally resting at `pose`, counts as reaching the goal region."""
-        if not self._goal.contains(pose):
+        if not self._nominal_target.contains(pose):
             return False
         return not self._samples[not first] or \
             self._landed(start, action, first, self._target) >= self._fraction
