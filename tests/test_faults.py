@@ -37,7 +37,7 @@ pytestmark = pytest.mark.stack
 
 FAR_GOAL = (1.1, 0.2)
 """Within the table but beyond what informed PokeRRT reaches from s1's start: planning runs on."""
-PLANNER_SILENCE_S = 3.0  # the executor's planner_silence_s (config/executor.yaml)
+PLANNER_SILENCE_S = 6.0  # the executor's planner_silence_s (config/executor.yaml)
 
 
 def planner_is_planning(stack, since: float) -> bool:
@@ -65,7 +65,7 @@ def test_a_killed_planner_fails_the_goal_naming_it_and_a_restarted_one_serves_th
         assert status.message == ExecutorState.FAILED.value
         assert status.values['failure'] == FailureCause.PLANNER.value
         assert 'planner_node' in status.values['reason'], status.values['reason']
-        assert noticed < 5.0, noticed
+        assert noticed < PLANNER_SILENCE_S + 2.0, noticed
     finally:
         stack.restart(PLANNER)
     assert_succeeded(stack, run_scenario_goal(stack), stack.scenario.goal.tolerance)

@@ -38,9 +38,12 @@ executor_node:
     planner_wait_s: 5.0
     # The planner counts as gone, and the goal fails at once naming it, when its plan_poke
     # service disappears during a request or its health on /diagnostics (1 Hz, also while it
-    # plans) has been silent this long. 3 s: three missed beats. A killed planner stays in
-    # the ROS graph until DDS discovery notices (10-20 s), so the beat is what tells.
-    planner_silence_s: 3.0
+    # plans) has been silent this long. 6 s: six missed beats. 3 s failed a goal of a stack
+    # benchmark on a 2-core machine at load average 11, the planner alive and planning (its
+    # models for a newly estimated object: numpy work that holds the GIL against the beat's
+    # timer). A killed planner stays in the ROS graph until DDS discovery notices (10-20 s),
+    # so the beat is still what tells first.
+    planner_silence_s: 6.0
     # The arm driver (sim bridge) counts as gone when it has published no object pose and
     # no strike status for this long, or has not answered a strike (ACCEPTED or REFUSED)
     # within it. 5 s: poses come at >= 30 Hz, so this is many missed samples.

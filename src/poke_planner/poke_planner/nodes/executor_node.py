@@ -160,7 +160,7 @@ class ExecutorParameters:
         5.0, f'longest wait (s) for the {PLAN_POKE_SERVICE} service to be available',
         0.1, 3600.0, read_only=False)
     planner_silence_s: float = setting(
-        3.0, 'the planner counts as gone after this long (s) without its health on '
+        6.0, 'the planner counts as gone after this long (s) without its health on '
         '/diagnostics (1 Hz, also while it plans) during a request, or at once when its '
         'service disappears', 0.1, 3600.0, read_only=False)
     driver_timeout_s: float = setting(
