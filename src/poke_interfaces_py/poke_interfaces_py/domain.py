@@ -76,10 +76,33 @@ class PokeAction:
 
 
 @dataclass(frozen=True)
-class PokePlan:
-    """A poke plan: `poses` = [start, pose after poke 1, ..., pose after poke N]."""
+class PickPlaceAction:
+    """One pick-and-place (the pick-and-place baseline's only action): grasp the object
+    resting at `grasp_pose` from above, the hand pointing down at `grasp_yaw` (world) with
+    the fingers closing across the object; lift it until its bottom is `lift_height` (m)
+    above the table; carry it and set it down at `place_pose`; release it."""
 
-    actions: tuple[PokeAction, ...]
+    grasp_pose: PlanarPose
+    grasp_yaw: float
+    place_pose: PlanarPose
+    lift_height: float
+
+    @property
+    def place_hand_yaw(self) -> float:
+        """The hand's yaw at the place: the object turns with the hand that holds it."""
+        return wrap_angle(self.grasp_yaw + self.place_pose.yaw - self.grasp_pose.yaw)
+
+
+Action = PokeAction | PickPlaceAction
+"""What a plan's steps are: pokes, or the pick-and-place baseline's pick-and-place."""
+
+
+@dataclass(frozen=True)
+class PokePlan:
+    """A poke plan: `poses` = [start, pose after poke 1, ..., pose after poke N] (a
+    pick-and-place plan: one PickPlaceAction, [start, pose after it])."""
+
+    actions: tuple[Action, ...]
     poses: tuple[PlanarPose, ...]
 
     def __post_init__(self) -> None:
@@ -132,6 +155,7 @@ class FailureCause(str, enum.Enum):
     NO_PLAN = 'NO_PLAN'  # the planner found no plan (or refused the request)
     STRIKE = 'STRIKE'  # the arm driver failed a strike (arm collision, object off the table)
     REPLAN_LIMIT = 'REPLAN_LIMIT'  # more replans were needed than max_replans allows
+    MISSED_GOAL = 'MISSED_GOAL'  # an open-loop plan (a pick-and-place) ended outside the goal
     TIMEOUT = 'TIMEOUT'  # the goal, a plan or a strike took longer than allowed
     DRIVER = 'DRIVER'  # the arm driver went silent
     PLANNER = 'PLANNER'  # the planner went away (its service or its health beat) mid-request

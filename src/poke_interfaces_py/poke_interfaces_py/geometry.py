@@ -7,7 +7,7 @@
   counter-clockwise (the +x face first): contact points, outward normals, and the poke at a
   contour point, which strikes along the inward normal from the striking point d_extend
   outside (`make_poke`); `reanchor` moves a poke, and `carry_pose` a pose, rigidly with the
-  object.
+  object, and `regrasp` a pick-and-place's grasp.
 - The configuration space C = (x, y, yaw): the weighted SE(2) `distance`.
 
 Pure Python and numpy: the planners, the execution logic and the simulator share it.
@@ -19,7 +19,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from poke_interfaces_py.domain import PlanarPose, PokeAction, Vec2, wrap_angle
+from poke_interfaces_py.domain import PickPlaceAction, PlanarPose, PokeAction, Vec2, wrap_angle
 
 
 def rectangle_corners(center: Vec2, size_xy: tuple[float, float], yaw: float) -> list[Vec2]:
@@ -120,6 +120,16 @@ def reanchor(action: PokeAction, planned: PlanarPose, observed: PlanarPose) -> P
                       normal=_rotate(action.normal, observed.yaw - planned.yaw),
                       striking_point=carry_point(action.striking_point, planned, observed),
                       speed=action.speed, height=action.height)
+
+
+def regrasp(action: PickPlaceAction, observed: PlanarPose) -> PickPlaceAction:
+    """The same pick-and-place of an object that rests at `observed` instead of its planned
+    grasp pose: the grasp moves and turns with the object, so the fingers close across the
+    same side; the place pose stays as planned, and with it the hand's yaw there
+    (`place_hand_yaw`: the place's reach does not change)."""
+    turn = observed.yaw - action.grasp_pose.yaw
+    return PickPlaceAction(grasp_pose=observed, grasp_yaw=wrap_angle(action.grasp_yaw + turn),
+                           place_pose=action.place_pose, lift_height=action.lift_height)
 
 
 def distance(a: PlanarPose, b: PlanarPose, yaw_weight: float) -> float:

@@ -13,7 +13,7 @@ from poke_interfaces_py.domain import PlanarPose
 
 
 class InfeasibleKind(str, enum.Enum):
-    """Why the arm cannot make a poke."""
+    """Why the arm cannot make a poke (or a pick-and-place: the GRASP_ and PLACE_ kinds)."""
 
     STRIKING_POINT_UNREACHABLE = 'STRIKING_POINT_UNREACHABLE'
     STRIKING_POINT_COLLISION = 'STRIKING_POINT_COLLISION'
@@ -22,6 +22,10 @@ class InfeasibleKind(str, enum.Enum):
     NO_APPROACH = 'NO_APPROACH'
     STRIKE_PATH_COLLISION = 'STRIKE_PATH_COLLISION'
     JOINT_VELOCITY_LIMITS = 'JOINT_VELOCITY_LIMITS'
+    GRASP_TOO_WIDE = 'GRASP_TOO_WIDE'  # the object is wider across the fingers than they open
+    GRASP_UNREACHABLE = 'GRASP_UNREACHABLE'
+    GRASP_COLLISION = 'GRASP_COLLISION'
+    PLACE_UNREACHABLE = 'PLACE_UNREACHABLE'
 
     @property
     def depends_on_speed(self) -> bool:

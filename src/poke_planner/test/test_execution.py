@@ -3,7 +3,9 @@ import math
 
 import pytest
 
-from poke_interfaces_py.domain import ExecutorState, FailureCause, PlanarPose, PokeAction, PokePlan
+from poke_interfaces_py.domain import (
+    ExecutorState, FailureCause, PickPlaceAction, PlanarPose, PokeAction, PokePlan,
+)
 from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.geometry import reanchor
 from poke_planner.execution.goal_run import GoalRun
@@ -179,3 +181,36 @@ def test_a_refused_poke_replans_from_the_same_pose_until_the_limit():
     assert run.plan_ready(PLAN, now=3.0) is ExecutorState.EXECUTING
     assert run.poke_refused('joint velocity limits exceeded', now=3.5) is ExecutorState.FAILED
     assert 'limit of 1 replans' in run.reason
+
+
+PICK_PLACE = PokePlan(actions=(PickPlaceAction(START, math.pi / 2.0, END, 0.1),),
+                      poses=(START, END))
+
+
+def picking_and_placing() -> GoalRun:
+    """A run that planned from START for 2 s and is executing the pick-and-place plan."""
+    run = GoalRun(GOAL, ExecutionPolicy(), now=0.0)
+    run.observe_start(near(START, dx=0.004, dyaw_deg=2.0), now=0.5)
+    assert run.plan_ready(PICK_PLACE, now=2.0) is ExecutorState.EXECUTING
+    return run
+
+
+def test_a_pick_and_place_grasps_the_object_where_it_is_observed():
+    action = picking_and_placing().next_action()
+    assert action.grasp_pose == near(START, dx=0.004, dyaw_deg=2.0)
+    assert action.grasp_yaw == pytest.approx(math.pi / 2.0 + math.radians(2.0))
+    assert action.place_pose == END
+
+
+def test_a_pick_and_place_into_the_goal_region_succeeds():
+    run = picking_and_placing()
+    assert run.poke_done(near(END, dx=0.01), now=8.0) is ExecutorState.SUCCEEDED
+    assert 'after the pick-and-place' in run.reason
+    assert (run.pokes_executed, run.replans) == (1, 0)
+
+
+def test_a_pick_and_place_that_misses_the_goal_fails_instead_of_replanning():
+    run = picking_and_placing()
+    assert run.poke_done(PlanarPose(0.70, 0.10, 0.0), now=8.0) is ExecutorState.FAILED
+    assert run.failure is FailureCause.MISSED_GOAL and run.replans == 0
+    assert 'open loop' in run.reason and '0.100 m from the goal' in run.reason

@@ -2,15 +2,17 @@
 object leaves the table; a trial's row follows from its seeds; a trial that raises is an
 ERROR row; a rerun resumes from a partial CSV without running the trials it holds; the tables
 set the paper's numbers beside ours; the low-impulse planners never plan a strike above
-0.2 m/s; nothing of it imports rclpy."""
+0.2 m/s; the pick-and-place baseline runs open loop (one action, never replanned) and fails
+S4 and S6 as the paper's does; nothing of it imports rclpy."""
 import csv
 import dataclasses
+import math
 import subprocess
 import sys
 
 import pytest
 
-from poke_interfaces_py.domain import PlanarPose, PlanResult, PokePlan
+from poke_interfaces_py.domain import PickPlaceAction, PlanarPose, PlanResult, PokePlan
 from poke_interfaces_py.geometry import face_poke
 from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.scenario_loader import load_scenario
@@ -94,6 +96,60 @@ def test_a_trial_whose_strike_sends_the_object_off_the_table_fails_for_that():
                            GoalRegion((0.40, -0.20), 0.05), config, None, 0)
     assert not outcome.succeeded and outcome.failure is TrialFailure.OFF_TABLE
     assert 'left the table' in outcome.reason and outcome.pokes == 0 and outcome.execution_s > 0
+
+
+def pick_and_place_trial(scenario: str) -> TableTrial:
+    return run_trial(TrialSpec('pick_and_place', load_scenario(scenario), 0, 7, 'full', '',
+                               table_benchmark.loop_config(BUDGET_S, '')))
+
+
+def test_a_closed_loop_trial_of_s1_with_pick_and_place_succeeds_in_one_open_loop_action():
+    trial = pick_and_place_trial('s1')
+    assert trial.succeeded and trial.failure == '', trial.reason
+    assert (trial.pokes, trial.plans, trial.replans) == (1, 1, 0)
+    assert trial.goal_distance_m <= 0.05 and trial.estimation_s == 0.0  # nothing to learn from
+    # Task time: the plan's wall time and the pick-and-place's simulated seconds (the arm's
+    # transfer, descent, grasp, lift, carry, place and return).
+    assert trial.task_time_s == pytest.approx(trial.planning_s + trial.execution_s)
+    assert 3.0 < trial.execution_s < 10.0
+
+
+@pytest.mark.parametrize('scenario, why', [('s4', 'too wide'), ('s6', 'out of robot 1')])
+def test_pick_and_place_trials_of_s4_and_s6_fail_without_a_plan(scenario, why):
+    trial = pick_and_place_trial(scenario)
+    assert not trial.succeeded and trial.failure_cause is TrialFailure.NO_PLAN
+    assert why in trial.reason and trial.pokes == 0 and trial.execution_s == 0.0
+
+
+class OnePickPlacePlanner(OnePokePlanner):
+    """Plans one given pick-and-place from wherever the object is, predicting the goal."""
+
+    def solve(self, problem, termination, seed):
+        return PlanningResult(PlanResult.SUCCESS, 'one pick-and-place',
+                              PokePlan((self.action,), (problem.start, self.action.place_pose)))
+
+
+def test_a_pick_and_place_that_misses_the_goal_fails_without_replanning():
+    scenario = load_scenario('s1')
+    start = scenario.object.start
+    short = PickPlaceAction(start, start.yaw + math.pi / 2.0, PlanarPose(0.60, 0.10, 0.0), 0.1)
+    config = dataclasses.replace(table_benchmark.loop_config(BUDGET_S, ''), estimation=None)
+    with SimulatedRun(scenario, disturbance_settings('basic', 3)) as run:
+        outcome = run_goal(OnePickPlacePlanner(scenario, short), run, scenario.goal, config,
+                           None, 0)
+        assert run.observe().distance_to(short.place_pose) < 0.01  # it was carried there
+    assert not outcome.succeeded and outcome.failure is TrialFailure.MISSED_GOAL
+    assert (outcome.pokes, outcome.plans, outcome.replans) == (1, 1, 0)
+    assert 'open loop' in outcome.reason
+
+
+def test_the_table_benchmark_takes_pick_and_place_and_sets_the_papers_row_beside(tmp_path,
+                                                                                 capsys):
+    assert table_benchmark.main(['--trials', '0', '--scenarios', 's1,s4',
+                                 '--planners', 'pick_and_place', '--csv',
+                                 str(tmp_path / 'table.csv'), '--figures', '']) == 0
+    assert '| pick_and_place | paper | 16.29 (3.76) | N/A | 0.67 (0.00) (S1-S6) |' in \
+        capsys.readouterr().out
 
 
 def test_a_rerun_runs_only_the_trials_missing_from_the_csv(tmp_path, capsys):

@@ -58,6 +58,8 @@ class PandaArm:
         self.upper_limits = np.array([i[9] for i in info])
         self.torque_limits = np.array([i[10] for i in info])
         self.velocity_limits = np.array([i[11] for i in info])
+        self.finger_upper_limit = pb.getJointInfo(self.body, FINGER_JOINTS[0],
+                                                  physicsClientId=client)[9]
         c, s = math.cos(base[2]), math.sin(base[2])
         self._base_rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         self.stow()
@@ -98,6 +100,31 @@ class PandaArm:
         pb.setJointMotorControlArray(
             self.body, ARM_JOINTS, pb.POSITION_CONTROL, targetPositions=[float(v) for v in q],
             forces=[float(f) for f in self.torque_limits], physicsClientId=self.client)
+
+    # --- fingers ---------------------------------------------------------------------------
+    def set_finger_limit(self, upper: float) -> None:
+        """Let each finger open up to `upper` (m of joint travel; the URDF's is
+        `finger_upper_limit`, 0.04)."""
+        for joint in FINGER_JOINTS:
+            pb.changeDynamics(self.body, joint, jointLowerLimit=0.0, jointUpperLimit=upper,
+                              physicsClientId=self.client)
+
+    def set_fingers(self, position: float) -> None:
+        """Teleport both fingers to `position` (m of joint travel each) at rest."""
+        for joint in FINGER_JOINTS:
+            pb.resetJointState(self.body, joint, position, 0.0, physicsClientId=self.client)
+
+    def command_fingers(self, position: float, force: float, speed: float) -> None:
+        """Position control of both fingers towards `position`, pressing with at most `force`
+        (N) and moving at most at `speed` (m/s)."""
+        for joint in FINGER_JOINTS:
+            pb.setJointMotorControl2(self.body, joint, pb.POSITION_CONTROL,
+                                     targetPosition=position, force=force, maxVelocity=speed,
+                                     physicsClientId=self.client)
+
+    def finger_positions(self) -> np.ndarray:
+        states = pb.getJointStates(self.body, FINGER_JOINTS, physicsClientId=self.client)
+        return np.array([s[0] for s in states])
 
     # --- kinematics ----------------------------------------------------------------------
     def ee_pose(self) -> tuple[np.ndarray, tuple[float, float, float, float]]:

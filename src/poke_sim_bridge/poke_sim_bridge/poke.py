@@ -26,7 +26,7 @@ from poke_sim_bridge.world import RESTING_CONTACT_DISTANCE, PokeWorld
 
 # Contacts whose arm configurations are remembered: more than one extension's candidates.
 CONFIGURATION_CACHE_SIZE = 64
-# m: an object resting against an obstacle has left it once this far from it (_Contacts); the
+# m: an object resting against an obstacle has left it once this far from it (Contacts); the
 # planner's obstacle clearance.
 LEAVING_DISTANCE = 0.005
 
@@ -74,7 +74,7 @@ ArmPath = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 """Striking, contact, above-the-striking-point and lift configurations."""
 
 
-class _Contacts:
+class Contacts:
     """What a poke's arm and object have touched so far. An obstacle the object rests against
     when the poke begins is no collision until the object has moved LEAVING_DISTANCE away
     from it (a strike that slides the object along a wall it was left against, or turns it
@@ -228,12 +228,12 @@ class PokeSimulator:
             world.arm.stow()
             return PokeOutcome.infeasible(configs)
         world.arm.set_configuration(configs.strike)
-        contacts = self._contacts()
+        contacts = self.contacts()
         sim_time = self._strike(action, 0.0, contacts, on_step)
         world.arm.stow()
         off_table = tipped = False
         if not contacts.any:
-            sim_time, off_table, tipped = self._slide(sim_time, contacts, on_step)
+            sim_time, off_table, tipped = self.slide(sim_time, contacts, on_step)
         return PokeOutcome(final_pose=world.object_pose(), sim_time=sim_time,
                            off_table=off_table, tipped=tipped,
                            arm_collision=contacts.arm_collision,
@@ -259,28 +259,29 @@ class PokeSimulator:
         notify = on_phase or (lambda phase: None)
         notify('MOVING')
         s = self.settings
-        sim_time = self._move_joints(configs.above, s.transfer_speed_fraction, 0.0, on_step)
-        sim_time = self._move_joints(configs.strike, s.approach_speed_fraction, sim_time, on_step)
+        sim_time = self.move_joints(configs.above, s.transfer_speed_fraction, 0.0, on_step)
+        sim_time = self.move_joints(configs.strike, s.approach_speed_fraction, sim_time, on_step)
         notify('STRIKING')
-        contacts = self._contacts()
+        contacts = self.contacts()
         sim_time = self._strike(action, sim_time, contacts, on_step, stop_at_object_contact=False)
         notify('RETRACTING')
-        sim_time = self._move_joints(configs.lift, s.approach_speed_fraction, sim_time, on_step)
-        sim_time = self._move_joints(STOW_CONFIGURATION, s.transfer_speed_fraction, sim_time,
-                                     on_step)
+        sim_time = self.move_joints(configs.lift, s.approach_speed_fraction, sim_time, on_step)
+        sim_time = self.move_joints(STOW_CONFIGURATION, s.transfer_speed_fraction, sim_time,
+                                    on_step)
         # The real object keeps sliding whatever it touched: follow it until it rests.
-        sim_time, off_table, tipped = self._slide(sim_time, contacts, on_step,
-                                                  stop_at_object_contact=False)
+        sim_time, off_table, tipped = self.slide(sim_time, contacts, on_step,
+                                                 stop_at_object_contact=False)
         return PokeOutcome(final_pose=world.object_pose(), sim_time=sim_time, off_table=off_table,
                            tipped=tipped, arm_collision=contacts.arm_collision,
                            object_collision=contacts.object_collision,
                            joint_speed_ratio=configs.joint_speed_ratio)
 
     # --- phases ----------------------------------------------------------------------------
-    def _contacts(self) -> _Contacts:
-        return _Contacts(self.world, self._arm_obstacles, self._object_obstacles)
+    def contacts(self) -> Contacts:
+        """A fresh record of what the arm and the object touch from now on."""
+        return Contacts(self.world, self._arm_obstacles, self._object_obstacles)
 
-    def _strike(self, action: PokeAction, sim_time: float, contacts: _Contacts,
+    def _strike(self, action: PokeAction, sim_time: float, contacts: Contacts,
                 on_step: StepHook | None, stop_at_object_contact: bool = True) -> float:
         """Joint-velocity strike to just past the contact point, from `sim_time`; the sim time
         at its end. An arm collision always stops it; an object touching an obstacle stops a
@@ -308,8 +309,8 @@ class PokeSimulator:
         arm.command_velocities(np.zeros(len(ARM_JOINTS)))
         return sim_time
 
-    def _slide(self, sim_time: float, contacts: _Contacts, on_step: StepHook | None,
-               stop_at_object_contact: bool = True) -> tuple[float, bool, bool]:
+    def slide(self, sim_time: float, contacts: Contacts, on_step: StepHook | None,
+              stop_at_object_contact: bool = True) -> tuple[float, bool, bool]:
         """Step until the object rests; (sim time, left the table, tipped over)."""
         world, s = self.world, self.settings
         table = world.scenario.table
@@ -358,15 +359,15 @@ class PokeSimulator:
         state = pb.saveState(physicsClientId=world.client)
         try:
             world.arm.set_configuration(q_strike)
-            contacts = self._contacts()
+            contacts = self.contacts()
             self._strike(action, 0.0, contacts, None, stop_at_object_contact=False)
             return contacts.arm_collision
         finally:
             pb.restoreState(stateId=state, physicsClientId=world.client)
             pb.removeState(state, physicsClientId=world.client)
 
-    def _move_joints(self, target: np.ndarray, speed_fraction: float, sim_time: float,
-                     on_step: StepHook | None) -> float:
+    def move_joints(self, target: np.ndarray, speed_fraction: float, sim_time: float,
+                    on_step: StepHook | None) -> float:
         """Joint-space straight line to `target` under position control, its slowest joint at
         `speed_fraction` of its velocity limit."""
         world, arm = self.world, self.world.arm

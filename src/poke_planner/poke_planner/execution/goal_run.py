@@ -12,6 +12,9 @@ it answers with the next state:
 - the plan used up without reaching the goal → REPLANNING as well;
 - more than `max_replans` replans → FAILED;
 - otherwise EXECUTING the next poke.
+A pick-and-place plan (the baseline's one `PickPlaceAction`) is open loop: once it is
+executed the goal has SUCCEEDED if the object is observed in the goal region and has FAILED
+(MISSED_GOAL) otherwise, never REPLANNING.
 
 Book-keeping: `pokes_executed` and `replans` count over the whole goal; the time spent in
 PLANNING and REPLANNING adds up to `planning_time_s` and the time spent EXECUTING to
@@ -24,9 +27,9 @@ from __future__ import annotations
 import math
 
 from poke_interfaces_py.domain import (
-    ExecutorState, FailureCause, PlanarPose, PokeAction, PokePlan,
+    Action, ExecutorState, FailureCause, PickPlaceAction, PlanarPose, PokePlan,
 )
-from poke_interfaces_py.geometry import reanchor
+from poke_interfaces_py.geometry import reanchor, regrasp
 from poke_interfaces_py.scenario import GoalRegion
 from poke_planner.execution.object_estimate import ObjectEstimate
 from poke_planner.execution.policy import ExecutionPolicy, TrackingError
@@ -73,16 +76,20 @@ class GoalRun:
         return self._enter(ExecutorState.EXECUTING, now,
                            f'executing a plan of {plan.num_pokes} pokes')
 
-    def next_action(self) -> PokeAction:
+    def next_action(self) -> Action:
         """The poke to send now, re-anchored to where the object really rests.
 
         Within the replanning thresholds the object may rest a few centimetres from the
         planned pose; the poke is defined relative to the object, so it moves with it (the
-        planned striking point could otherwise lie inside the object or miss it).
+        planned striking point could otherwise lie inside the object or miss it). A
+        pick-and-place grasps the object where it is observed (`regrasp`).
         """
         self._require(ExecutorState.EXECUTING)
         planned = self.plan.poses[self._next_poke]
-        return reanchor(self.plan.actions[self._next_poke], planned, self.observed or planned)
+        action = self.plan.actions[self._next_poke]
+        if isinstance(action, PickPlaceAction):
+            return regrasp(action, self.observed or planned)
+        return reanchor(action, planned, self.observed or planned)
 
     def poke_done(self, observed: PlanarPose, now: float) -> ExecutorState:
         """The poke from `next_action` ended with the object at rest at `observed`."""
@@ -91,9 +98,17 @@ class GoalRun:
         self.pokes_executed += 1
         self.observed = observed
         self.error = TrackingError.between(self.plan.poses[self._next_poke], observed)
-        label = f'poke {self._next_poke}/{self.plan.num_pokes}'
+        open_loop = isinstance(self.plan.actions[0], PickPlaceAction)
+        label = 'the pick-and-place' if open_loop else \
+            f'poke {self._next_poke}/{self.plan.num_pokes}'
         if self.goal.contains(observed):
             return self._enter(ExecutorState.SUCCEEDED, now, self._arrived(f'after {label}'))
+        if open_loop:
+            self.failure = FailureCause.MISSED_GOAL
+            return self._enter(ExecutorState.FAILED, now,
+                               f'{label} left the object {self.goal_distance_m:.3f} m from the '
+                               f'goal, outside its {self.goal.tolerance:.3f} m tolerance (open '
+                               'loop: not replanned)')
         if self.policy.off_track(self.error):
             why = (f'{label} left the object {_error_text(self.error)} from the planned pose '
                    f'(limits {self.policy.replan_position_m:.3f} m, '

@@ -43,8 +43,11 @@ request to the same node gives the same plan; set another seed (at start-up or a
 for another.
 
 Parameters (config/planner.yaml documents each): `scenario`, `planner` (a name of the
-planning registry) and every `PlannerSettings` field under its own name, declared with
-their ranges by `poke_interfaces_py.parameters` (a number parameter also takes an integer).
+planning registry whose planner plans pokes, `NODE_PLANNERS`: the pick-and-place baseline's
+plans are not pokes, which is all the node's messages carry, so it is refused with that
+reason; the table benchmark runs it) and every `PlannerSettings` field under its own name,
+declared with their ranges by `poke_interfaces_py.parameters` (a number parameter also takes
+an integer).
 A bad value at start-up is logged as an error naming it and `main` returns 1. What a user
 changes while the stack runs may be set through the standard parameter services and applies
 from the next request: `time_budget_s`, `max_nodes`, `seed` (the search's; the poke data set
@@ -115,7 +118,7 @@ from poke_interfaces_py.validation import (
     ContractError, validate_pose_stamped, validate_tolerance,
 )
 from poke_planner.nodes.graph_markers import graph_markers
-from poke_planner.planning import DEFAULT_PLANNER, Planner, make_planner, planner_names
+from poke_planner.planning import DEFAULT_PLANNER, PLANNERS, Planner, make_planner, planner_names
 from poke_planner.planning.models.poke_dataset import cache_dir
 from poke_planner.planning.problem import (
     PlanningProblem, PlanningResult, PlanningStats, Termination,
@@ -133,6 +136,9 @@ whatever the number of cores."""
 SHUTDOWN_WAIT_S = 5.0
 """How long shutdown waits for a stopped search to return before leaving its world open."""
 
+NODE_PLANNERS = tuple(name for name in planner_names() if PLANNERS[name].plans_pokes)
+"""The planners the node serves: those that plan pokes, the only actions its messages carry."""
+
 
 @dataclass(frozen=True)
 class PlannerNodeParameters:
@@ -141,7 +147,7 @@ class PlannerNodeParameters:
     scenario: str = setting(
         's1', "scenario to plan in: 's1'..'s6' (config/s<N>.yaml) or a scenario file path")
     planner: str = setting(
-        DEFAULT_PLANNER, f"planner, one of {', '.join(planner_names())}: 'informed_pokerrt' "
+        DEFAULT_PLANNER, f"planner, one of {', '.join(NODE_PLANNERS)}: 'informed_pokerrt' "
         "(informed by a poke model, fewest pokes, the default), 'pokerrt' (the paper's) or "
         "'pokerrt_star' (the journal's)")
 
@@ -258,7 +264,12 @@ class PlannerNode(Node):
         settings: PlannerSettings = declare_settings(self, PlannerSettings)
         if own.planner not in planner_names():
             raise SettingError(f"parameter 'planner': unknown planner {own.planner!r}; choose "
-                               f"one of {', '.join(planner_names())}")
+                               f"one of {', '.join(NODE_PLANNERS)}")
+        if own.planner not in NODE_PLANNERS:
+            raise SettingError(f"parameter 'planner': {own.planner!r} does not plan pokes, and "
+                               'the nodes carry nothing else (PokeAction messages); run it in '
+                               'the table benchmark (python -m poke_planner.tools.'
+                               f'table_benchmark --planners {own.planner})')
         try:
             scenario = load_scenario(own.scenario)
         except ScenarioError as exc:

@@ -17,6 +17,7 @@ from poke_planner.planning.base import Planner
 from poke_planner.planning.informed_pokerrt import InformedPokeRRT
 from poke_planner.planning.low_impulse import LowImpulsePokeRRT, LowImpulsePokeRRTStar
 from poke_planner.planning.ompl_control import OMPLEST, OMPLKPIECE1, OMPLRRT
+from poke_planner.planning.pick_and_place import PickAndPlace
 from poke_planner.planning.pokerrt import PokeRRT
 from poke_planner.planning.pokerrt_star import PokeRRTStar
 from poke_planner.planning.propagator import PropagatorFactory
@@ -31,6 +32,7 @@ PLANNERS: dict[str, type[Planner]] = {planner.name: planner for planner in (
     OMPLEST,
     LowImpulsePokeRRT,
     LowImpulsePokeRRTStar,
+    PickAndPlace,
 )}
 """Planner classes by the name users choose them with (each class's `name`)."""
 

@@ -35,6 +35,10 @@ class Planner(abc.ABC):
     """Base class: validates the problem, runs `_solve`, fills in the planning time."""
 
     name = ''
+    plans_pokes = True
+    """Whether its plans are pokes only: the ROS nodes carry nothing else (PokeAction
+    messages), so planner_node refuses a planner that plans otherwise (the pick-and-place
+    baseline), which the table benchmark runs."""
 
     @classmethod
     def unavailable(cls) -> str | None:

@@ -11,14 +11,15 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Protocol
 
-from poke_interfaces_py.domain import PlanarPose, PokeAction
+from poke_interfaces_py.domain import Action, PlanarPose, PokeAction
 from poke_interfaces_py.outcome import Infeasibility, PokeOutcome
 from poke_interfaces_py.scenario import Scenario
 
 
 class Propagator(Protocol):
-    def propagate(self, start: PlanarPose, action: PokeAction) -> PokeOutcome:
-        """Where the object comes to rest after `action` from `start`, and what went wrong."""
+    def propagate(self, start: PlanarPose, action: Action) -> PokeOutcome:
+        """Where the object comes to rest after `action` (a poke, or a pick-and-place) from
+        `start`, and what went wrong."""
 
     def max_speed(self, start: PlanarPose, action: PokeAction) -> float | Infeasibility:
         """The fastest feasible speed of `action`'s strike from `start`, or why none is."""

@@ -22,15 +22,15 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 
-from poke_interfaces_py.domain import PlanarPose, PokeAction
+from poke_interfaces_py.domain import Action, PlanarPose, PokeAction
 from poke_interfaces_py.outcome import Infeasibility, PokeOutcome
 from poke_interfaces_py.scenario import Scenario
 from poke_planner.planning.propagator import Propagator, PropagatorFactory
 
 PARENT_CHECK_S = 1.0  # how often a worker checks that the planning process still exists
 
-Pair = tuple[PlanarPose, PokeAction]
-"""A poke and the resting pose it starts from."""
+Pair = tuple[PlanarPose, Action]
+"""A poke (or a pick-and-place) and the resting pose it starts from."""
 
 _worker_models: list[Propagator] = []  # in a worker process: the scene's, the bare table's
 

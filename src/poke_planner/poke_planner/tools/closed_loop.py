@@ -5,7 +5,9 @@ table benchmark): `GoalRun` makes the decisions; the planner plans from the obse
 for the object as estimated (`ObjectEstimator.planning_model`: rounded to `model_step` of
 nominal, with its spread, as the executor sets planner_node's parameters); a
 `SimulatedRun` strikes as sim_bridge_node does, under the disturbance model; the estimator
-learns from every executed poke.
+learns from every executed poke. A pick-and-place plan (the baseline's) is one open-loop
+action: executed once, never replanned (`GoalRun`), and not learnt from (the carried object
+does not slide).
 
 Time: task time = planning + execution as GoalRun books them, on a clock that advances by the
 wall time of every plan request (first plan and replans, PokeRRT*'s models for a newly
@@ -23,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from poke_interfaces_py.domain import ExecutorState, FailureCause, PlanResult
+from poke_interfaces_py.domain import ExecutorState, FailureCause, PlanResult, PokeAction
 from poke_interfaces_py.outcome import PokeOutcome
 from poke_interfaces_py.scenario import GoalRegion
 from poke_planner.execution.goal_run import GoalRun
@@ -49,6 +51,7 @@ class TrialFailure(str, enum.Enum):
     TIPPED = 'TIPPED'  # a strike tipped the object over
     ARM_COLLISION = 'ARM_COLLISION'  # the arm hit an obstacle or the table during a strike
     REPLAN_LIMIT = 'REPLAN_LIMIT'  # more replans were needed than max_replans allows
+    MISSED_GOAL = 'MISSED_GOAL'  # an open-loop pick-and-place left the object outside the goal
     ERROR = 'ERROR'  # the trial raised (a bug, a simulator fault): its reason says what
 
 
@@ -123,7 +126,7 @@ def run_goal(planner: Planner, run: SimulatedRun, goal: GoalRegion, config: Loop
                                         f'{strike.outcome.fault}', spent.now,
                                         FailureCause.STRIKE)
             else:
-                if estimator is not None:
+                if estimator is not None and isinstance(action, PokeAction):
                     began = time.perf_counter()
                     goal_run.estimate = estimator.update(start, action, strike.observed)
                     spent.estimation += time.perf_counter() - began
@@ -148,6 +151,8 @@ def run_goal(planner: Planner, run: SimulatedRun, goal: GoalRegion, config: Loop
                 state = goal_run.finish(ExecutorState.FAILED, result.reason, spent.now, cause)
     if goal_run.failure is FailureCause.REPLAN_LIMIT:
         failure = TrialFailure.REPLAN_LIMIT
+    elif goal_run.failure is FailureCause.MISSED_GOAL:
+        failure = TrialFailure.MISSED_GOAL
     report = goal_run.report(spent.now)
     return LoopOutcome(
         succeeded=state is ExecutorState.SUCCEEDED, failure=failure, reason=report.reason,

@@ -56,6 +56,7 @@ PAPER_TASK_TIME: dict[str, PaperRow] = {
     'pokerrt_star': (46.43, 212.74, 232.42, 70.47, 132.62, 130.01),
     'low_impulse_pokerrt': (123.71, 328.66, 322.28, 135.80, None, None),
     'low_impulse_pokerrt_star': (169.87, 378.90, 346.70, 165.91, None, None),
+    'pick_and_place': (16.29, 17.71, 16.14, None, 19.15, None),
 }
 PAPER_POKES: dict[str, PaperRow] = {
     'pokerrt': (6.10, 8.21, 7.94, 6.77, 4.56, 8.17),
@@ -68,12 +69,14 @@ PAPER_TASK_TIME_STD: dict[str, PaperRow] = {
     'pokerrt_star': (21.67, 100.01, 118.63, 38.82, 98.27, 84.05),
     'low_impulse_pokerrt': (36.72, 107.18, 138.05, 32.91, None, None),
     'low_impulse_pokerrt_star': (71.28, 122.21, 111.71, 44.87, None, None),
+    'pick_and_place': (3.76, 3.81, 3.25, None, 4.99, None),
 }
 PAPER_SUCCESS: dict[str, tuple[float, float]] = {
     'pokerrt': (0.88, 0.31),
     'pokerrt_star': (0.87, 0.31),
     'low_impulse_pokerrt': (0.63, 0.18),
     'low_impulse_pokerrt_star': (0.53, 0.28),
+    'pick_and_place': (0.67, 0.00),
 }
 # The informed planner is set beside the paper's PokeRRT*, the planner it improves on.
 for _table in (PAPER_TASK_TIME, PAPER_TASK_TIME_STD, PAPER_SUCCESS, PAPER_POKES):
