@@ -22,7 +22,9 @@ planner_node:
     # PokeRRT simulates a random-poke data set and tabulates the arm's strike speeds (a few
     # seconds, cached in $POKERRT_CACHE_DIR), and for each new goal it builds a distance field
     # and a pokes-to-go map (one to two seconds, kept while the goal stays the same, as it
-    # does while the executor replans).
+    # does while the executor replans). The pick-and-place baseline (pick_and_place) is
+    # refused here: its plan is not pokes, which is all the node's messages carry; the table
+    # benchmark runs it (README, Planners).
     planner: informed_pokerrt
 
     # --- sampling (SPEC §6 step 1) --------------------------------------------------------

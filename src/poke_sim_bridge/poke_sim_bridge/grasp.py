@@ -12,13 +12,13 @@ across its narrow side) fits, S4's (11 cm) does not.
 
 The sequence, all in simulated time, the arm under joint-position control (the poke
 simulator's `move_joints`, at its transfer speed high above the table and its approach
-speed near it and while carrying): from where the arm is, the fingers opening, to
-`approach_height` above the grasp; down to the grasp (the fingers around the object at half
-its height); close the fingers (position control, pressing with the URDF's 20 N each); lift
-until the object's bottom is `lift_height` above the table; carry to above the place; down
-until the object is `place_drop` above the table; open the fingers; up to `approach_height`
-above the place; back to the stowed configuration; then the object is followed until it
-rests. The object is held by the fingers' friction alone (no constraint fixes it to the
+speed near it and while carrying; the hand's vertical moves follow a straight line, `Line`):
+from where the arm is, the fingers opening, to `approach_height` above the grasp; down to
+the grasp (the fingers around the object at half its height); close the fingers (position
+control, pressing with the URDF's 20 N each); lift until the object's bottom is
+`lift_height` above the table; carry to above the place; down until the object is
+`place_drop` above the table; open the fingers; up to `approach_height` above the place;
+back to the stowed configuration; then the object is followed until it rests. The object is held by the fingers' friction alone (no constraint fixes it to the
 hand): it holds the 87 g box, which lands within a millimetre of its place. Every move is
 checked as a poke's is (`poke.Contacts`): the arm touching the table or an obstacle, the
 object touching an obstacle or robot 2.
@@ -50,6 +50,8 @@ HAND_ABOVE_TARGET = 0.038
 """m: the hand's (link 8's) lowest point above the grasp target (measured)."""
 FINGER_COUPLING_FORCE = 50.0
 """N: the most the gear constraint coupling the two fingers applies."""
+STRAIGHT_STEP = 0.02
+"""m between the configurations of a vertical move (`Line`)."""
 
 
 @dataclass(frozen=True)
@@ -73,16 +75,32 @@ class GraspSettings:
         return self.opening / 2.0 + FINGER_PAD_INSET
 
 
+Line = tuple[np.ndarray, ...]
+"""Configurations along a straight line of the hand, STRAIGHT_STEP apart, the last at its
+end: a joint-space move between two far configurations strays from the line (4.5 mm over a
+10 cm descent: enough for a finger to land on the box instead of beside it)."""
+
+
 @dataclass(frozen=True)
 class GraspPath:
-    """The arm's configurations of one pick-and-place, in the order it passes them."""
+    """The arm's configurations of one pick-and-place, in the order it passes them; a
+    vertical move is a line of configurations (`Line`) the hand follows."""
 
     above_grasp: np.ndarray
-    grasp: np.ndarray
-    lift: np.ndarray
+    descent: Line
+    lift: Line
     above_place: np.ndarray
-    place: np.ndarray
-    retreat: np.ndarray
+    lowering: Line
+    retreat: Line
+
+
+def _up(height: float) -> np.ndarray:
+    return np.array([0.0, 0.0, height])
+
+
+def _end(line: Line | None) -> np.ndarray | None:
+    """The last configuration of `line` (None without a line)."""
+    return None if line is None else line[-1]
 
 
 def width_across(size: tuple[float, ...], object_yaw: float, hand_yaw: float) -> float:
@@ -121,31 +139,43 @@ class PickPlaceSimulator:
                 f'{100 * s.opening:.0f} cm gripper opening')
         z = self.grasp_height()
         grasp, place = action.grasp_pose, action.place_pose
-        lift = z + action.lift_height
-        q_grasp = arm.solve_ik(np.array([grasp.x, grasp.y, z]), action.grasp_yaw)
-        q_above = None if q_grasp is None else arm.solve_ik(
-            np.array([grasp.x, grasp.y, z + s.approach_height]), action.grasp_yaw, seed=q_grasp)
-        q_lift = None if q_grasp is None else arm.solve_ik(
-            np.array([grasp.x, grasp.y, lift]), action.grasp_yaw, seed=q_grasp)
-        if q_grasp is None or q_above is None or q_lift is None:
+        at_grasp, at_place = np.array([grasp.x, grasp.y, z]), np.array([place.x, place.y, z])
+        above, carried = s.approach_height, action.lift_height
+        q_above = arm.solve_ik(at_grasp + _up(above), action.grasp_yaw)
+        descent = self._line(q_above, at_grasp + _up(above), at_grasp, action.grasp_yaw)
+        lift = self._line(_end(descent), at_grasp, at_grasp + _up(carried),
+                          action.grasp_yaw)
+        if lift is None:
             return Infeasibility(InfeasibleKind.GRASP_UNREACHABLE,
                                  f'the grasp at ({grasp.x:.3f}, {grasp.y:.3f}) is out of '
                                  'reach (IK failed)')
-        if self._hand_in_collision(q_grasp):
+        if self._hand_in_collision(descent[-1]):
             return Infeasibility(InfeasibleKind.GRASP_COLLISION,
                                  'the open hand collides with the table or an obstacle at '
                                  'the grasp')
-        yaw = action.place_hand_yaw
-        q_place = arm.solve_ik(np.array([place.x, place.y, z + s.place_drop]), yaw)
-        q_over = None if q_place is None else arm.solve_ik(
-            np.array([place.x, place.y, lift]), yaw, seed=q_place)
-        q_retreat = None if q_place is None else arm.solve_ik(
-            np.array([place.x, place.y, z + s.approach_height]), yaw, seed=q_place)
-        if q_place is None or q_over is None or q_retreat is None:
+        yaw, down = action.place_hand_yaw, at_place + _up(s.place_drop)
+        q_over = arm.solve_ik(at_place + _up(carried), yaw)
+        lowering = self._line(q_over, at_place + _up(carried), down, yaw)
+        retreat = self._line(_end(lowering), down, at_place + _up(above), yaw)
+        if retreat is None:
             return Infeasibility(InfeasibleKind.PLACE_UNREACHABLE,
                                  f'the place at ({place.x:.3f}, {place.y:.3f}) is out of '
                                  'reach (IK failed)')
-        return GraspPath(q_above, q_grasp, q_lift, q_over, q_place, q_retreat)
+        return GraspPath(q_above, descent, lift, q_over, lowering, retreat)
+
+    def _line(self, seed: np.ndarray | None, start: np.ndarray, end: np.ndarray,
+              yaw: float) -> Line | None:
+        """The configurations along the hand's straight line from `start` (where the arm is
+        at `seed`) to `end`, each seeded with the one before; None if `seed` is (the line
+        has no start) or a point of it is out of reach."""
+        count = max(1, math.ceil(float(np.linalg.norm(end - start)) / STRAIGHT_STEP))
+        line = []
+        for k in range(1, count + 1):
+            if seed is None:
+                return None
+            seed = self.world.arm.solve_ik(start + (k / count) * (end - start), yaw, seed=seed)
+            line.append(seed)
+        return None if seed is None else tuple(line)
 
     def simulate(self, start: PlanarPose, action: PickPlaceAction,
                  on_step: StepHook | None = None) -> PokeOutcome:
@@ -179,18 +209,21 @@ class PickPlaceSimulator:
             if on_step is not None:
                 on_step(sim_time)
 
+        def along(line: Line, fraction: float, sim_time: float) -> float:
+            return moves.move_joints(line[-1], fraction, sim_time, step, via=line[:-1])
+
+        near, far = speeds.approach_speed_fraction, speeds.transfer_speed_fraction
         arm.command_fingers(s.finger_limit, s.finger_force, s.finger_speed)
-        sim_time = moves.move_joints(path.above_grasp, speeds.transfer_speed_fraction, 0.0, step)
-        sim_time = moves.move_joints(path.grasp, speeds.approach_speed_fraction, sim_time, step)
-        sim_time = self._fingers(0.0, path.grasp, sim_time, step)
-        for target in (path.lift, path.above_place, path.place):
-            sim_time = moves.move_joints(target, speeds.approach_speed_fraction, sim_time, step)
-        sim_time = self._fingers(s.finger_limit, path.place, sim_time, step)
-        sim_time = moves.move_joints(path.retreat, speeds.approach_speed_fraction, sim_time,
-                                     step)
+        sim_time = moves.move_joints(path.above_grasp, far, 0.0, step)
+        sim_time = along(path.descent, near, sim_time)
+        sim_time = self._fingers(0.0, path.descent[-1], sim_time, step)
+        sim_time = along(path.lift, near, sim_time)
+        sim_time = moves.move_joints(path.above_place, near, sim_time, step)
+        sim_time = along(path.lowering, near, sim_time)
+        sim_time = self._fingers(s.finger_limit, path.lowering[-1], sim_time, step)
+        sim_time = along(path.retreat, near, sim_time)
         arm.command_fingers(0.0, s.finger_force, s.finger_speed)
-        sim_time = moves.move_joints(STOW_CONFIGURATION, speeds.transfer_speed_fraction,
-                                     sim_time, step)
+        sim_time = moves.move_joints(STOW_CONFIGURATION, far, sim_time, step)
         sim_time, off_table, tipped = moves.slide(sim_time, contacts, on_step,
                                                   stop_at_object_contact=False)
         return PokeOutcome(final_pose=world.object_pose(), sim_time=sim_time,

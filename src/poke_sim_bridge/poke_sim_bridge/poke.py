@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -367,17 +367,21 @@ class PokeSimulator:
             pb.removeState(state, physicsClientId=world.client)
 
     def move_joints(self, target: np.ndarray, speed_fraction: float, sim_time: float,
-                    on_step: StepHook | None) -> float:
+                    on_step: StepHook | None, via: Sequence[np.ndarray] = ()) -> float:
         """Joint-space straight line to `target` under position control, its slowest joint at
-        `speed_fraction` of its velocity limit."""
+        `speed_fraction` of its velocity limit; through the configurations `via` first, a
+        straight line to each, without stopping (a path the hand must follow closely)."""
         world, arm = self.world, self.world.arm
-        start = arm.configuration()
+        points = [arm.configuration(), *via, target]
         speeds = speed_fraction * arm.velocity_limits
-        duration = max(float(np.max(np.abs(target - start) / speeds)), world.time_step)
+        durations = [max(float(np.max(np.abs(b - a) / speeds)), world.time_step)
+                     for a, b in zip(points, points[1:])]
+        ends = np.cumsum(durations)
         elapsed = 0.0
-        while elapsed < duration + self.settings.settle_time:
-            fraction = min(1.0, elapsed / duration)
-            arm.command_positions(start + fraction * (target - start))
+        while elapsed < ends[-1] + self.settings.settle_time:
+            leg = min(int(np.searchsorted(ends, elapsed, side='right')), len(durations) - 1)
+            fraction = min(1.0, (elapsed - (ends[leg] - durations[leg])) / durations[leg])
+            arm.command_positions(points[leg] + fraction * (points[leg + 1] - points[leg]))
             world.step()
             elapsed += world.time_step
             if on_step is not None:
