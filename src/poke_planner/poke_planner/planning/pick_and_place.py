@@ -58,10 +58,11 @@ class PickAndPlace(Planner):
     name = 'pick_and_place'
     plans_pokes = False
 
-    def _outcome_check(self, problem: PlanningProblem, samples: ObjectSamples) -> OutcomeCheck:
+    def _outcome_check(self, problem: PlanningProblem, samples: ObjectSamples,
+                       fallback: bool = False) -> OutcomeCheck:
         """The nominal check whatever the samples: a pick-and-place is not re-simulated
         under other frictions and masses."""
-        return super()._outcome_check(problem, ObjectSamples())
+        return super()._outcome_check(problem, ObjectSamples(), fallback)
 
     def grasp_yaws(self, pose: PlanarPose) -> tuple[float, float]:
         """The hand yaws (world) of the predefined grasps of the object resting at `pose`:
