@@ -23,7 +23,7 @@ from poke_interfaces_py.names import (
 )
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.scenario_loader import load_scenario
-from poke_interfaces_py.strike_interface import final_pose_of, strike_to_msg
+from poke_interfaces_py.strike_interface import final_pose_of, refused_max_speed_of, strike_to_msg
 from poke_interfaces_py.validation import validate_pose_stamped
 from poke_planner.tools.launcher import SIM_BRIDGE, NodeSpec
 from poke_planner.tools.stack_client import StackClient
@@ -133,6 +133,7 @@ def test_strike_beyond_joint_velocity_limits_is_refused(at_start):
     refused = at_start.wait_terminal(strike_id)
     assert at_start.states(strike_id) == [StrikeState.REFUSED]
     assert 'joint velocity' in refused.values['reason']
+    assert 0.3 < refused_max_speed_of(refused) < 1.0  # the speed it could be made at
 
 
 def test_unreachable_strike_is_refused_and_its_id_cannot_be_reused(at_start):

@@ -35,10 +35,12 @@ class InfeasibleKind(str, enum.Enum):
 
 @dataclass(frozen=True)
 class Infeasibility:
-    """A poke the arm cannot make: the kind, and a sentence with the detail."""
+    """A poke the arm cannot make: the kind, and a sentence with the detail; for a
+    JOINT_VELOCITY_LIMITS refusal, the fastest speed (m/s) at which the poke is feasible."""
 
     kind: InfeasibleKind
     reason: str
+    max_speed: float | None = None
 
 
 @dataclass(frozen=True)

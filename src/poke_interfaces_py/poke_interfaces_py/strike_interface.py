@@ -22,7 +22,9 @@ What a driver must do for every strike message it receives, publishing each stat
    REFUSED DUPLICATE.
 3. If the arm cannot reach the striking or the contact point (no collision-free IK), answer
    REFUSED UNREACHABLE; if the strike needs joint velocities beyond the limits, answer
-   REFUSED JOINT_VELOCITY_LIMITS. The reason says so in words, with detail, for example
+   REFUSED JOINT_VELOCITY_LIMITS, with `max_speed`, the fastest end-effector speed (m/s) at
+   which the same strike is feasible, if the driver knows it (the executor may then send it
+   again that fast). The reason says so in words, with detail, for example
    'unreachable: no IK solution at the striking point'.
 4. Otherwise answer ACCEPTED at once, then MOVING (going to the striking point), STRIKING
    (moving from the striking point through the contact point at the commanded speed),
@@ -40,6 +42,7 @@ and treats a missing ACCEPTED/REFUSED or terminal status within its timeouts as 
 from __future__ import annotations
 
 import enum
+import math
 
 from builtin_interfaces.msg import Time
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -91,10 +94,13 @@ def strike_status(strike_id: int, state: StrikeState, reason: str,
                        values)
 
 
-def refused_status(strike_id: int, refusal: StrikeRefusal, reason: str) -> Status:
-    """The REFUSED status of a strike, with its `refusal` word and a reason for people."""
+def refused_status(strike_id: int, refusal: StrikeRefusal, reason: str,
+                   max_speed: float | None = None) -> Status:
+    """The REFUSED status of a strike, with its `refusal` word and a reason for people, and
+    for a JOINT_VELOCITY_LIMITS refusal the fastest feasible speed if known."""
+    extra = {} if max_speed is None else {'max_speed': float(max_speed)}
     return strike_status(strike_id, StrikeState.REFUSED, reason,
-                         refusal=StrikeRefusal(refusal))
+                         refusal=StrikeRefusal(refusal), **extra)
 
 
 def _check_strike_status(status: Status) -> None:
@@ -115,6 +121,19 @@ def strike_state_of(status: Status) -> StrikeState:
         return StrikeState(status.message)
     except ValueError:
         raise ContractError(f"'{status.message}' is not a strike state") from None
+
+
+def refused_max_speed_of(status: Status) -> float | None:
+    """The fastest feasible speed (m/s) a REFUSED JOINT_VELOCITY_LIMITS status gives, None if
+    it gives none; ContractError if it is not a positive finite number."""
+    _check_strike_status(status)
+    if 'max_speed' not in status.values:
+        return None
+    value = float_value(status, 'max_speed')
+    if not (math.isfinite(value) and value > 0.0):
+        raise ContractError(f'max_speed {value!r} of a REFUSED strike status is not a positive '
+                            'number')
+    return value
 
 
 def refusal_of(status: Status) -> StrikeRefusal:

@@ -9,7 +9,8 @@ from poke_interfaces_py.conversions import (
 )
 from poke_interfaces_py.domain import Level, PlanarPose, PlanResult, PokePlan, Status, StrikeState
 from poke_interfaces_py.strike_interface import (
-    StrikeRefusal, final_pose_of, msg_to_strike, refusal_of, refused_status, strike_id_of,
+    StrikeRefusal, final_pose_of, msg_to_strike, refusal_of, refused_max_speed_of,
+    refused_status, strike_id_of,
     strike_state_of, strike_status, strike_to_msg,
 )
 from poke_interfaces_py.validation import ContractError
@@ -98,6 +99,18 @@ def test_a_refused_status_carries_its_refusal_word():
     assert decoded.level is Level.WARN
     assert refusal_of(decoded) is StrikeRefusal.UNREACHABLE
     assert decoded.values['reason'] == 'unreachable: IK failed'
+
+
+def test_a_joint_limits_refusal_may_say_how_fast_the_strike_could_be_made():
+    status = refused_status(7, StrikeRefusal.JOINT_VELOCITY_LIMITS, 'joint velocity', 0.62)
+    decoded = diagnostic_to_status(cdr_round_trip(status_to_diagnostic(status)))
+    assert refused_max_speed_of(decoded) == pytest.approx(0.62)
+    unsaid = refused_status(7, StrikeRefusal.UNREACHABLE, 'unreachable: IK failed')
+    assert refused_max_speed_of(diagnostic_to_status(status_to_diagnostic(unsaid))) is None
+    for bad in ('-0.1', 'nan', 'fast'):
+        with pytest.raises(ContractError):
+            refused_max_speed_of(Status('poke_strike', 'REFUSED',
+                                        values={'strike_id': '1', 'max_speed': bad}))
 
 
 def test_a_refusal_outside_the_vocabulary_is_a_contract_error():

@@ -225,6 +225,32 @@ def test_a_refused_poke_replans_from_the_same_pose_until_the_limit():
     assert 'limit of 1 replans' in run.reason
 
 
+def test_a_poke_refused_for_its_joint_speeds_goes_again_a_little_slower_once():
+    run = executing()
+    planned = PLAN.actions[0].speed  # 0.5 m/s
+    assert run.poke_refused('joint velocity limits exceeded', now=2.5, max_speed=0.45) \
+        is ExecutorState.EXECUTING
+    assert run.replans == 0 and 'sending it at 0.43 m/s instead of 0.50 m/s' in run.reason
+    slowed = run.next_action()
+    assert slowed.speed == pytest.approx(0.95 * 0.45)
+    assert slowed.contact_point == PLAN.actions[0].contact_point
+    # Refused again: replanned, not slowed once more.
+    assert run.poke_refused('joint velocity limits exceeded', now=3.0, max_speed=0.4) \
+        is ExecutorState.REPLANNING
+    # The next poke goes at its own planned speed.
+    run = executing()
+    run.poke_refused('joint velocity limits exceeded', now=2.5, max_speed=0.45)
+    run.poke_done(MIDDLE, now=3.0)
+    assert run.next_action().speed == PLAN.actions[1].speed == planned
+
+
+@pytest.mark.parametrize('max_speed', [None, 0.39])  # no speed given; 0.37 m/s < 80 % of 0.5
+def test_a_refused_poke_that_cannot_go_nearly_as_fast_is_replanned(max_speed):
+    run = executing()
+    assert run.poke_refused('joint velocity limits exceeded', now=2.5, max_speed=max_speed) \
+        is ExecutorState.REPLANNING
+
+
 PICK_PLACE = PokePlan(actions=(PickPlaceAction(START, math.pi / 2.0, END, 0.1),),
                       poses=(START, END))
 

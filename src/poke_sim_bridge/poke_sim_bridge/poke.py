@@ -139,7 +139,8 @@ class PokeSimulator:
             return Infeasibility(InfeasibleKind.JOINT_VELOCITY_LIMITS,
                                  f'joint velocity limits exceeded: joint {joint + 1} needs '
                                  f'{ratio * limit:.2f} rad/s at the {where} point '
-                                 f'(limit {limit:.3f} rad/s) for {action.speed:.2f} m/s')
+                                 f'(limit {limit:.3f} rad/s) for {action.speed:.2f} m/s',
+                                 max_speed=action.speed / ratio)
         strike, contact, above, lift = configs
         return StrikeConfigurations(strike, contact, ratio, above, lift)
 

@@ -113,15 +113,18 @@ class _Stopped(Exception):
     """Raised inside a running strike when the node shuts down, to abandon it."""
 
 
-def refusal_of_infeasible(infeasibility: Infeasibility) -> tuple[StrikeRefusal, str]:
-    """The contract's refusal of an infeasible strike, and its reason with the detail.
+def refusal_of_infeasible(infeasibility: Infeasibility
+                          ) -> tuple[StrikeRefusal, str, float | None]:
+    """The contract's refusal of an infeasible strike, its reason with the detail, and the
+    fastest speed at which it is feasible (joint velocity limits only).
 
     Every infeasibility but the joint speeds (IK failure, collision at the striking or contact
     configuration, no approach) means no collision-free IK: the contract's UNREACHABLE.
     """
     if infeasibility.kind is InfeasibleKind.JOINT_VELOCITY_LIMITS:
-        return StrikeRefusal.JOINT_VELOCITY_LIMITS, infeasibility.reason
-    return StrikeRefusal.UNREACHABLE, f'unreachable: {infeasibility.reason}'
+        return (StrikeRefusal.JOINT_VELOCITY_LIMITS, infeasibility.reason,
+                infeasibility.max_speed)
+    return StrikeRefusal.UNREACHABLE, f'unreachable: {infeasibility.reason}', None
 
 
 def _scenario(name: str) -> Scenario:
@@ -401,9 +404,11 @@ class SimBridgeNode(Node):
         with self._lock:
             self._busy = None
 
-    def _refuse(self, strike_id: int, refusal: StrikeRefusal, reason: str) -> None:
+    def _refuse(self, strike_id: int, refusal: StrikeRefusal, reason: str,
+                max_speed: float | None = None) -> None:
         self.get_logger().warn(f'strike {strike_id} refused: {reason}')
-        self._status_pub.publish(status_to_diagnostic(refused_status(strike_id, refusal, reason)))
+        self._status_pub.publish(status_to_diagnostic(
+            refused_status(strike_id, refusal, reason, max_speed)))
 
     def _report_health(self) -> None:
         self._health.update(Level.OK, 'ready', run=self._runs,

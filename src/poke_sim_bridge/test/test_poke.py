@@ -147,6 +147,11 @@ def test_poke_beyond_joint_velocity_limits_is_refused_with_reason(simulator):
     assert outcome.infeasibility is not None
     assert 'joint velocity limits' in outcome.reason
     assert outcome.final_pose is None
+    # It says how fast the same strike could be made, and it can be made that fast.
+    fastest = outcome.infeasibility.max_speed
+    assert fastest == pytest.approx(simulator.max_speed(START, poke(MINUS_X_FACE, 1.0)))
+    assert 0.3 < fastest < 1.0
+    assert simulator.simulate(START, poke(MINUS_X_FACE, 0.99 * fastest)).ok
 
 
 def test_unreachable_striking_point_is_refused(simulator):

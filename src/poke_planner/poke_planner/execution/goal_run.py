@@ -16,6 +16,13 @@ A pick-and-place plan (the baseline's one `PickPlaceAction`) is open loop: once 
 executed the goal has SUCCEEDED if the object is observed in the goal region and has FAILED
 (MISSED_GOAL) otherwise, never REPLANNING.
 
+A poke the arm refuses for its joint velocity limits, where the driver says how fast it could
+be made, is sent again once at that speed less SLOWED_MARGIN if that is at least
+MIN_SLOWED_FRACTION of the planned speed: re-anchored to where the object really rests, a
+planned poke may need a few per cent more joint speed than the limits allow, and a
+slightly slower poke beats a replan (near the reach's edge often a failed one); its
+shorter slide is then checked like any other poke's.
+
 A replan that finds no plan after the object drifted off the
 plan resumes the plan it left (`plan_failed`): near the edge of the arm's reach, where
 drift is most likely, a new plan is often impossible while the old plan's next poke, sent
@@ -30,10 +37,11 @@ takes `now` (monotonic seconds) so that tests control the clock.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from poke_interfaces_py.domain import (
-    Action, ExecutorState, FailureCause, PickPlaceAction, PlanarPose, PokePlan,
+    Action, ExecutorState, FailureCause, PickPlaceAction, PlanarPose, PokeAction, PokePlan,
 )
 from poke_interfaces_py.geometry import reanchor, regrasp
 from poke_interfaces_py.scenario import GoalRegion
@@ -42,6 +50,11 @@ from poke_planner.execution.policy import ExecutionPolicy, TrackingError
 from poke_planner.execution.report import ExecutionReport
 
 _PLANNING_STATES = (ExecutorState.PLANNING, ExecutorState.REPLANNING)
+SLOWED_MARGIN = 0.05
+"""A refused poke is sent again this fraction below the fastest speed the driver allows."""
+MIN_SLOWED_FRACTION = 0.8
+"""... if that is at least this fraction of its planned speed (a slide about a third
+shorter); slower still, a replan is the better answer."""
 RESUMABLE = frozenset({FailureCause.NO_PLAN})
 """The planner's failures after which the current plan may be resumed (`plan_failed`); not
 TIMEOUT: the goal's time (or planning budget) is up."""
@@ -66,6 +79,7 @@ class GoalRun:
         self.failure: FailureCause | None = None  # why it FAILED, once it has
         self._next_poke = 0
         self._resumable = False  # replanning after a drift, with pokes of the plan left
+        self._slowed_speed: float | None = None  # the next poke's speed, slowed after a refusal
         self._clock = now
 
     # --- what happened --------------------------------------------------------------------
@@ -83,6 +97,7 @@ class GoalRun:
         if plan.num_pokes == 0:
             raise ValueError('a plan to execute needs at least one poke')
         self.plan, self._next_poke, self._resumable = plan, 0, False
+        self._slowed_speed = None
         return self._enter(ExecutorState.EXECUTING, now,
                            f'executing a plan of {plan.num_pokes} pokes')
 
@@ -99,12 +114,15 @@ class GoalRun:
         action = self.plan.actions[self._next_poke]
         if isinstance(action, PickPlaceAction):
             return regrasp(action, self.observed or planned)
+        if self._slowed_speed is not None:
+            action = dataclasses.replace(action, speed=self._slowed_speed)
         return reanchor(action, planned, self.observed or planned)
 
     def poke_done(self, observed: PlanarPose, now: float) -> ExecutorState:
         """The poke from `next_action` ended with the object at rest at `observed`."""
         self._require(ExecutorState.EXECUTING)
         self._next_poke += 1
+        self._slowed_speed = None
         self.pokes_executed += 1
         self.observed = observed
         self.error = TrackingError.between(self.plan.poses[self._next_poke], observed)
@@ -150,10 +168,24 @@ class GoalRun:
                            f'{reason}; resuming the plan at poke '
                            f'{self._next_poke + 1}/{self.plan.num_pokes}')
 
-    def poke_refused(self, reason: str, now: float) -> ExecutorState:
+    def poke_refused(self, reason: str, now: float,
+                     max_speed: float | None = None) -> ExecutorState:
         """The arm cannot carry out `next_action` from where the object really rests (out of
-        reach, joint limits): nothing moved, so plan again from the same pose."""
+        reach, joint limits): nothing moved, so send it again slower if the driver gave the
+        fastest feasible `max_speed` and that is not much slower (once), else plan again
+        from the same pose."""
         self._require(ExecutorState.EXECUTING)
+        planned = self.plan.actions[self._next_poke]
+        if max_speed is not None and self._slowed_speed is None \
+                and isinstance(planned, PokeAction):
+            slowed = (1.0 - SLOWED_MARGIN) * max_speed
+            if MIN_SLOWED_FRACTION * planned.speed <= slowed < planned.speed:
+                self._slowed_speed = slowed
+                return self._enter(ExecutorState.EXECUTING, now,
+                                   f'the arm refused poke {self._next_poke + 1}: {reason}: '
+                                   f'sending it at {slowed:.2f} m/s instead of '
+                                   f'{planned.speed:.2f} m/s')
+        self._slowed_speed = None
         self._resumable = False
         return self._replan(f'the arm refused poke {self._next_poke + 1}: {reason}', now)
 

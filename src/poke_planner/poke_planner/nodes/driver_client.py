@@ -29,14 +29,20 @@ from poke_interfaces_py.names import OBJECT_POSE_TOPIC, STRIKE_STATUS_TOPIC, STR
 from poke_interfaces_py.qos import qos_for
 from poke_interfaces_py.stamps import IncreasingStamps
 from poke_interfaces_py.strike_interface import (
-    StrikeRefusal, final_pose_of, refusal_of, strike_id_of, strike_state_of, strike_to_msg,
+    StrikeRefusal, final_pose_of, refusal_of, refused_max_speed_of, strike_id_of,
+    strike_state_of, strike_to_msg,
 )
 from poke_interfaces_py.validation import ContractError, validate_pose_stamped
 from poke_planner.nodes.goal_wait import GoalEnded, Wait
 
 
 class PokeRefused(Exception):
-    """The arm driver cannot carry out a poke from where the object rests (not busy)."""
+    """The arm driver cannot carry out a poke from where the object rests (not busy);
+    `max_speed`: the fastest speed at which it could, if the driver says (joint limits)."""
+
+    def __init__(self, reason: str, max_speed: float | None = None) -> None:
+        super().__init__(reason)
+        self.max_speed = max_speed
 
 
 @dataclass
@@ -147,7 +153,7 @@ class DriverClient:
         reason = status.values.get('reason', '')
         state = strike_state_of(status)
         if state is StrikeState.REFUSED and self._refusal(status) is not StrikeRefusal.BUSY:
-            raise PokeRefused(reason)
+            raise PokeRefused(reason, self._max_speed(status))
         if state is not StrikeState.DONE:
             verb = 'refused' if state is StrikeState.REFUSED else 'failed'
             raise GoalEnded(ExecutorState.FAILED, f'the arm driver {verb} {label}: {reason}',
@@ -190,6 +196,14 @@ class DriverClient:
         return wait(lambda: strike.terminal, strike.sent + limit,
                     f'the arm driver did not finish strike {strike.strike_id} within '
                     f'{limit:g} s')
+
+    @staticmethod
+    def _max_speed(status: Status) -> float | None:
+        """The fastest feasible speed a REFUSED status gives (None if none, or unusable)."""
+        try:
+            return refused_max_speed_of(status)
+        except ContractError:
+            return None
 
     @staticmethod
     def _refusal(status: Status) -> StrikeRefusal | None:

@@ -333,7 +333,8 @@ class ExecutorNode(Node):
                     try:
                         resting = self._driver.poke(action, label, wait)
                     except PokeRefused as refusal:
-                        state = run.poke_refused(str(refusal), time.monotonic())
+                        state = run.poke_refused(str(refusal), time.monotonic(),
+                                                 refusal.max_speed)
                     else:
                         if estimator is not None:
                             run.estimate = estimator.update(start, action, resting)

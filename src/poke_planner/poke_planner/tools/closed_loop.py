@@ -118,7 +118,8 @@ def run_goal(planner: Planner, run: SimulatedRun, goal: GoalRegion, config: Loop
             strike = run.strike(action)
             spent.execution += strike.outcome.sim_time
             if strike.outcome.infeasibility is not None:
-                state = goal_run.poke_refused(strike.outcome.infeasibility.reason, spent.now)
+                refusal = strike.outcome.infeasibility
+                state = goal_run.poke_refused(refusal.reason, spent.now, refusal.max_speed)
             elif strike.outcome.fault is not None:
                 failure = strike_failure(strike.outcome)
                 state = goal_run.finish(ExecutorState.FAILED, f'the strike of poke '
