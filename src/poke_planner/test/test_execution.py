@@ -206,11 +206,27 @@ def test_a_replan_without_a_plan_fails_when_nothing_can_be_resumed(how, cause):
     assert run.reason == 'the planner found no plan'
 
 
+def test_a_resumed_poke_the_arm_refuses_fails_at_once():
+    """Nothing moved since the planner found no plan from there: no replan is asked for."""
+    run = executing()
+    run.poke_done(near(MIDDLE, dx=0.2), now=3.0)
+    run.plan_failed('no plan: every node of the tree failed to extend', FailureCause.NO_PLAN,
+                    now=4.0)
+    assert run.poke_refused('unreachable: striking point is out of reach', now=4.5) is \
+        ExecutorState.FAILED
+    assert run.report(now=4.5).failure == FailureCause.NO_PLAN.value
+    assert run.reason == ('the arm refused poke 2: unreachable: striking point is out of '
+                          'reach, and from here, where the plan was resumed, no plan: every '
+                          'node of the tree failed to extend')
+    assert run.replans == 1
+
+
 def test_a_resumed_plan_is_resumed_once():
     run = executing()
     run.poke_done(near(MIDDLE, dx=0.2), now=3.0)
     run.plan_failed('no plan', FailureCause.NO_PLAN, now=4.0)
-    assert run.poke_refused('joint velocity limits exceeded', now=4.5) is ExecutorState.REPLANNING
+    # The resumed poke drifts off the plan again: a replan, and no second resume.
+    assert run.poke_done(near(END, dx=0.2), now=4.5) is ExecutorState.REPLANNING
     assert run.plan_failed('no plan', FailureCause.NO_PLAN, now=5.0) is ExecutorState.FAILED
 
 

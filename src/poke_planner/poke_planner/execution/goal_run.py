@@ -27,7 +27,9 @@ A replan that finds no plan after the object drifted off the
 plan resumes the plan it left (`plan_failed`): near the edge of the arm's reach, where
 drift is most likely, a new plan is often impossible while the old plan's next poke, sent
 from where the object rests, still gets there; failing is never better. After a poke the
-arm refused, or where no poke can move the object, there is nothing to resume: FAILED.
+arm refused, or where no poke can move the object, there is nothing to resume: FAILED; and
+a resumed poke the arm refuses fails the goal at once, since the planner has just found no
+plan from where the object still rests.
 
 Book-keeping: `pokes_executed` and `replans` count over the whole goal; the time spent in
 PLANNING and REPLANNING adds up to `planning_time_s` and the time spent EXECUTING to
@@ -79,6 +81,7 @@ class GoalRun:
         self.failure: FailureCause | None = None  # why it FAILED, once it has
         self._next_poke = 0
         self._resumable = False  # replanning after a drift, with pokes of the plan left
+        self._unplannable: tuple[PlanarPose, str] | None = None  # resumed from: pose, reason
         self._slowed_speed: float | None = None  # the next poke's speed, slowed after a refusal
         self._clock = now
 
@@ -164,6 +167,7 @@ class GoalRun:
         if not (self._resumable and cause in RESUMABLE):
             return self.finish(ExecutorState.FAILED, reason, now, cause)
         self._resumable = False
+        self._unplannable = (self.observed, reason)
         return self._enter(ExecutorState.EXECUTING, now,
                            f'{reason}; resuming the plan at poke '
                            f'{self._next_poke + 1}/{self.plan.num_pokes}')
@@ -187,7 +191,13 @@ class GoalRun:
                                    f'{planned.speed:.2f} m/s')
         self._slowed_speed = None
         self._resumable = False
-        return self._replan(f'the arm refused poke {self._next_poke + 1}: {reason}', now)
+        why = f'the arm refused poke {self._next_poke + 1}: {reason}'
+        if self._unplannable is not None and self._unplannable[0] == self.observed:
+            # Nothing moved since the planner found no plan from here: it would not now.
+            return self.finish(ExecutorState.FAILED, f'{why}, and from here, where the plan '
+                               f'was resumed, {self._unplannable[1]}', now,
+                               FailureCause.NO_PLAN)
+        return self._replan(why, now)
 
     def _replan(self, why: str, now: float) -> ExecutorState:
         """REPLANNING from the observed pose, or FAILED once `max_replans` is used up."""
