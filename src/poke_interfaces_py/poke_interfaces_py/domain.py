@@ -93,14 +93,45 @@ class PickPlaceAction:
         return wrap_angle(self.grasp_yaw + self.place_pose.yaw - self.grasp_pose.yaw)
 
 
-Action = PokeAction | PickPlaceAction
-"""What a plan's steps are: pokes, or the pick-and-place baseline's pick-and-place."""
+@dataclass(frozen=True)
+class PushAction:
+    """One quasi-static push: the hand keeps contact with the object all along.
+
+    The hand comes down at `approach_point` (outside the contour, behind `contact_point`
+    along `direction`), moves along the unit `direction` (into the object) at `speed` (m/s)
+    until it is `distance` (m) past `contact_point`, and backs away; the object stops with
+    the hand. `height` is the hand's height in world z (metres).
+    """
+
+    contact_point: Vec2
+    direction: Vec2
+    approach_point: Vec2
+    distance: float
+    speed: float
+    height: float = 0.0
+
+    @property
+    def direction_yaw(self) -> float:
+        """Yaw of the push direction in world frame."""
+        return math.atan2(self.direction[1], self.direction[0])
+
+    @property
+    def end_point(self) -> Vec2:
+        """Where the hand stops: `distance` past the contact point along the push."""
+        return (self.contact_point[0] + self.distance * self.direction[0],
+                self.contact_point[1] + self.distance * self.direction[1])
+
+
+Action = PokeAction | PushAction | PickPlaceAction
+"""What a plan's steps are: pokes, or the push baseline's pushes, or the pick-and-place
+baseline's pick-and-place."""
 
 
 @dataclass(frozen=True)
 class PokePlan:
-    """A poke plan: `poses` = [start, pose after poke 1, ..., pose after poke N] (a
-    pick-and-place plan: one PickPlaceAction, [start, pose after it])."""
+    """A poke plan: `poses` = [start, pose after poke 1, ..., pose after poke N]; its actions
+    are pokes (every planner the ROS nodes serve), pushes (the push baseline) or one
+    PickPlaceAction (a pick-and-place plan: [start, pose after it])."""
 
     actions: tuple[Action, ...]
     poses: tuple[PlanarPose, ...]

@@ -6,20 +6,23 @@
   [0, perimeter), starting at the corner (+x, -y) of the object frame and running
   counter-clockwise (the +x face first): contact points, outward normals, and the poke at a
   contour point, which strikes along the inward normal from the striking point d_extend
-  outside (`make_poke`); `reanchor` moves a poke, and `carry_pose` a pose, rigidly with the
-  object, and `regrasp` a pick-and-place's grasp.
+  outside (`make_poke`), or the push there (`make_push`); `reanchor` moves a poke or a push,
+  and `carry_pose` a pose, rigidly with the object, and `regrasp` a pick-and-place's grasp.
 - The configuration space C = (x, y, yaw): the weighted SE(2) `distance`.
 
 Pure Python and numpy: the planners, the execution logic and the simulator share it.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 
 import numpy as np
 
-from poke_interfaces_py.domain import PickPlaceAction, PlanarPose, PokeAction, Vec2, wrap_angle
+from poke_interfaces_py.domain import (
+    PickPlaceAction, PlanarPose, PokeAction, PushAction, Vec2, wrap_angle,
+)
 
 
 def rectangle_corners(center: Vec2, size_xy: tuple[float, float], yaw: float) -> list[Vec2]:
@@ -90,6 +93,15 @@ def make_poke(contact: Vec2, normal: Vec2, speed: float, d_extend: float,
                       speed=speed, height=height)
 
 
+def make_push(contact: Vec2, normal: Vec2, standoff: float, distance: float, speed: float,
+              height: float) -> PushAction:
+    """The push at `contact` with outward `normal`: along the inward normal, from `standoff`
+    outside the contour to `distance` past the contact point."""
+    approach = (contact[0] + standoff * normal[0], contact[1] + standoff * normal[1])
+    return PushAction(contact_point=contact, direction=(-normal[0], -normal[1]),
+                      approach_point=approach, distance=distance, speed=speed, height=height)
+
+
 def _rotate(v: Vec2, yaw: float) -> Vec2:
     c, s = math.cos(yaw), math.sin(yaw)
     return (c * v[0] - s * v[1], s * v[0] + c * v[1])
@@ -113,9 +125,16 @@ def carry_pose(pose: PlanarPose, planned: PlanarPose, observed: PlanarPose) -> P
     return PlanarPose(x, y, pose.yaw + observed.yaw - planned.yaw)
 
 
-def reanchor(action: PokeAction, planned: PlanarPose, observed: PlanarPose) -> PokeAction:
-    """The same poke, relative to the object, when the object rests at `observed` instead of
-    `planned`: contact point, normal and striking point move rigidly with the object."""
+def reanchor(action: PokeAction | PushAction, planned: PlanarPose,
+             observed: PlanarPose) -> PokeAction | PushAction:
+    """The same poke or push, relative to the object, when the object rests at `observed`
+    instead of `planned`: contact point, normal (push direction) and striking (approach)
+    point move rigidly with the object."""
+    if isinstance(action, PushAction):
+        return dataclasses.replace(
+            action, contact_point=carry_point(action.contact_point, planned, observed),
+            direction=_rotate(action.direction, observed.yaw - planned.yaw),
+            approach_point=carry_point(action.approach_point, planned, observed))
     return PokeAction(contact_point=carry_point(action.contact_point, planned, observed),
                       normal=_rotate(action.normal, observed.yaw - planned.yaw),
                       striking_point=carry_point(action.striking_point, planned, observed),

@@ -1,8 +1,9 @@
-"""What one poke did, as the planners' forward model and the arm driver report it.
+"""What one poke (or push) did, as the planners' forward model and the arm driver report it.
 
 `PokeOutcome` is the answer of a propagator (a simulated rollout) and of an executed strike;
 `Infeasibility` says, as a value, why a poke cannot be made at all (`kind` is for code to
-decide on, `reason` for a person to read).
+decide on, `reason` for a person to read). A push (`domain.PushAction`) is answered the same
+way, with the kinds of its own path and whether the hand kept contact.
 """
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ from poke_interfaces_py.domain import PlanarPose
 
 
 class InfeasibleKind(str, enum.Enum):
-    """Why the arm cannot make a poke (or a pick-and-place: the GRASP_ and PLACE_ kinds)."""
+    """Why the arm cannot make a poke (or a pick-and-place: the GRASP_ and PLACE_ kinds; a push:
+    the PUSH_ kinds, NO_APPROACH and JOINT_VELOCITY_LIMITS)."""
 
     STRIKING_POINT_UNREACHABLE = 'STRIKING_POINT_UNREACHABLE'
     STRIKING_POINT_COLLISION = 'STRIKING_POINT_COLLISION'
@@ -26,6 +28,11 @@ class InfeasibleKind(str, enum.Enum):
     GRASP_UNREACHABLE = 'GRASP_UNREACHABLE'
     GRASP_COLLISION = 'GRASP_COLLISION'
     PLACE_UNREACHABLE = 'PLACE_UNREACHABLE'
+    # A push's path: the approach point, a waypoint of the push or of the retreat.
+    PUSH_START_UNREACHABLE = 'PUSH_START_UNREACHABLE'
+    PUSH_START_COLLISION = 'PUSH_START_COLLISION'
+    PUSH_PATH_UNREACHABLE = 'PUSH_PATH_UNREACHABLE'
+    PUSH_PATH_COLLISION = 'PUSH_PATH_COLLISION'
 
     @property
     def depends_on_speed(self) -> bool:
@@ -55,6 +62,7 @@ class PokeOutcome:
     object_collision: bool = False
     tipped: bool = False
     joint_speed_ratio: float = 0.0
+    contact_lost: bool = False  # a push whose hand left the object (or never touched it)
 
     @classmethod
     def infeasible(cls, infeasibility: Infeasibility) -> PokeOutcome:
@@ -63,14 +71,15 @@ class PokeOutcome:
     @property
     def ok(self) -> bool:
         return self.infeasibility is None and not (
-            self.off_table or self.arm_collision or self.object_collision or self.tipped)
+            self.off_table or self.arm_collision or self.object_collision or self.tipped
+            or self.contact_lost)
 
     @property
     def fault(self) -> str | None:
         """Why executing this poke must stop the task (object lost, arm hit something), if so.
 
-        Unlike `ok`, an object that merely grazed an obstacle and came to rest is no fault:
-        the executor replans from where it rests.
+        Unlike `ok`, an object that merely grazed an obstacle, or that a push lost contact
+        with, and came to rest is no fault: the executor replans from where it rests.
         """
         if self.infeasibility is not None:
             return self.infeasibility.reason
@@ -87,5 +96,6 @@ class PokeOutcome:
         failures = [(self.off_table, 'the object left the table'),
                     (self.arm_collision, 'the arm touched an obstacle or the table'),
                     (include_grazes and self.object_collision, 'the object touched an obstacle'),
+                    (include_grazes and self.contact_lost, 'the hand lost contact with the object'),
                     (self.tipped, 'the object tipped over')]
         return '; '.join(text for flag, text in failures if flag)

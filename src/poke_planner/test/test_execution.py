@@ -4,7 +4,7 @@ import math
 import pytest
 
 from poke_interfaces_py.domain import (
-    ExecutorState, FailureCause, PickPlaceAction, PlanarPose, PokeAction, PokePlan,
+    ExecutorState, FailureCause, PickPlaceAction, PlanarPose, PokeAction, PokePlan, PushAction,
 )
 from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.geometry import reanchor
@@ -298,3 +298,23 @@ def test_a_pick_and_place_that_misses_the_goal_fails_instead_of_replanning():
     assert run.poke_done(PlanarPose(0.70, 0.10, 0.0), now=8.0) is ExecutorState.FAILED
     assert run.failure is FailureCause.MISSED_GOAL and run.replans == 0
     assert 'open loop' in run.reason and '0.100 m from the goal' in run.reason
+
+
+def test_a_push_plan_is_followed_like_a_poke_plan_its_pushes_moving_with_the_object():
+    pushes = tuple(PushAction(contact_point=(x, 0.0), direction=(1.0, 0.0),
+                              approach_point=(x - 0.03, 0.0), distance=0.12, speed=0.05,
+                              height=0.025) for x in (0.355, 0.555))
+    run = GoalRun(GOAL, ExecutionPolicy(), now=0.0)
+    run.observe_start(START, now=0.0)
+    assert run.plan_ready(PokePlan(pushes, (START, MIDDLE, END)), now=1.0) is \
+        ExecutorState.EXECUTING
+    turned = near(MIDDLE, dx=0.01, dyaw_deg=5.0)  # within the limits
+    assert run.poke_done(turned, now=5.0) is ExecutorState.EXECUTING
+    shifted = run.next_action()
+    assert shifted == reanchor(pushes[1], MIDDLE, turned)
+    assert isinstance(shifted, PushAction)
+    assert shifted.distance == 0.12 and shifted.speed == 0.05
+    assert math.atan2(shifted.direction[1], shifted.direction[0]) == \
+        pytest.approx(math.radians(5.0))
+    assert math.dist(shifted.approach_point, shifted.contact_point) == pytest.approx(0.03)
+    assert run.poke_done(near(END, dx=0.06), now=9.0) is ExecutorState.REPLANNING  # drifted

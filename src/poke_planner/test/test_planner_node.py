@@ -308,6 +308,7 @@ BAD_PARAMETERS = {
     # The baseline plans a pick-and-place, which no message of the nodes carries.
     'not_a_poke_planner': ({'planner': 'pick_and_place'},
                            "parameter 'planner': 'pick_and_place' does not plan pokes"),
+    'push_planner': ({'planner': 'push'}, "parameter 'planner': 'push' does not plan pokes"),
     'missing_scenario': ({'scenario': 's9'}, 's9.yaml: no such scenario file'),
     'out_of_range': ({'goal_bias': 2.0}, 'goal_bias must be in [0, 1], got 2.0'),
     'wrong_type': ({'max_nodes': 'many'}, "parameter 'max_nodes' must be an integer, got 'many'"),

@@ -1,9 +1,10 @@
-"""The table benchmark: a closed-loop trial succeeds in S1 and fails with the cause when the
-object leaves the table; a trial's row follows from its seeds; a trial that raises is an
-ERROR row; a rerun resumes from a partial CSV without running the trials it holds; the tables
-set the paper's numbers beside ours; the low-impulse planners never plan a strike above
-0.2 m/s; the pick-and-place baseline runs open loop (one action, never replanned) and fails
-S4 and S6 as the paper's does; nothing of it imports rclpy."""
+"""The table benchmark: a closed-loop trial succeeds in S1 (PokeRRT, and the push baseline)
+and fails with the cause when the object leaves the table; a trial's row follows from its
+seeds; a trial that raises is an ERROR row; a rerun resumes from a partial CSV without
+running the trials it holds; the tables set the paper's numbers beside ours; the low-impulse
+planners never plan a strike above 0.2 m/s; the pick-and-place baseline runs open loop (one
+action, never replanned) and fails S4 and S6 as the paper's does; nothing of it imports
+rclpy."""
 import csv
 import dataclasses
 import math
@@ -54,6 +55,19 @@ def test_a_closed_loop_trial_of_s1_with_pokerrt_succeeds(s1_twice):
         trial.planning_s + trial.estimation_s + trial.execution_s)
     assert 1.0 * trial.pokes < trial.execution_s < 4.0 * trial.pokes
     assert trial.friction != pytest.approx(0.3) and trial.friction_estimate > 0.0
+
+
+def test_a_closed_loop_trial_of_s1_with_the_push_baseline_succeeds():
+    spec = TrialSpec('push', load_scenario('s1'), 0, 7, 'full', '',
+                     table_benchmark.loop_config(BUDGET_S, ''))
+    trial = run_trial(spec)
+    assert trial.succeeded and trial.failure == '', trial.reason
+    assert trial.goal_distance_m <= 0.05 and trial.pokes >= 4  # 0.43 m, 14.5 cm a push at most
+    assert trial.task_time_s == pytest.approx(
+        trial.planning_s + trial.estimation_s + trial.execution_s)
+    # Each push executed at 5 cm/s: the approach's 3 cm and at least 2 cm of push, besides
+    # the arm's transfer, descent and retreat.
+    assert trial.execution_s > trial.pokes * (1.0 + 0.05 / 0.05)
 
 
 def test_a_trial_gives_the_same_row_from_the_same_seeds(s1_twice):

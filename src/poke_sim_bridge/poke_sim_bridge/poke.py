@@ -192,7 +192,7 @@ class PokeSimulator:
         if q_strike is None:
             return Infeasibility(InfeasibleKind.STRIKING_POINT_UNREACHABLE,
                                  'striking point is out of reach (IK failed)')
-        if self._arm_in_collision(q_strike):
+        if self.arm_in_collision(q_strike):
             return Infeasibility(InfeasibleKind.STRIKING_POINT_COLLISION,
                                  'arm collides at the striking configuration')
         q_contact = arm.solve_ik(np.array([*action.contact_point, action.height]), yaw,
@@ -200,7 +200,7 @@ class PokeSimulator:
         if q_contact is None:
             return Infeasibility(InfeasibleKind.CONTACT_POINT_UNREACHABLE,
                                  'contact point is out of reach (IK failed)')
-        if self._arm_in_collision(q_contact, ignore_object=True):
+        if self.arm_in_collision(q_contact, ignore_object=True):
             return Infeasibility(InfeasibleKind.CONTACT_POINT_COLLISION,
                                  'arm collides at the contact configuration')
         # The arm comes down onto the striking point and lifts away after the strike
@@ -314,18 +314,15 @@ class PokeSimulator:
               stop_at_object_contact: bool = True) -> tuple[float, bool, bool]:
         """Step until the object rests; (sim time, left the table, tipped over)."""
         world, s = self.world, self.settings
-        table = world.scenario.table
         end = sim_time + s.max_slide_time
         while sim_time < end:
             world.step()
             sim_time += world.time_step
             if on_step is not None:
                 on_step(sim_time)
-            pose = world.object_pose()
-            if not table.contains(pose.x, pose.y):
-                return sim_time, True, False
-            if world.object_tilt() > s.max_tilt:
-                return sim_time, False, True
+            off_table, tipped = self.object_lost()
+            if off_table or tipped:
+                return sim_time, off_table, tipped
             contacts.update(arm=False)
             if contacts.object_collision and stop_at_object_contact:
                 break
@@ -333,6 +330,13 @@ class PokeSimulator:
             if linear < s.rest_linear_speed and yaw_rate < s.rest_yaw_rate:
                 break
         return sim_time, False, False
+
+    def object_lost(self) -> tuple[bool, bool]:
+        """(the object has left the table, it has tipped over), now."""
+        pose = self.world.object_pose()
+        if not self.world.scenario.table.contains(pose.x, pose.y):
+            return True, False
+        return False, self.world.object_tilt() > self.settings.max_tilt
 
     def _execution_configurations(
             self, action: PokeAction) -> StrikeConfigurations | Infeasibility:
@@ -368,10 +372,12 @@ class PokeSimulator:
             pb.removeState(state, physicsClientId=world.client)
 
     def move_joints(self, target: np.ndarray, speed_fraction: float, sim_time: float,
-                    on_step: StepHook | None, via: Sequence[np.ndarray] = ()) -> float:
+                    on_step: StepHook | None, via: Sequence[np.ndarray] = (),
+                    contacts: Contacts | None = None) -> float:
         """Joint-space straight line to `target` under position control, its slowest joint at
         `speed_fraction` of its velocity limit; through the configurations `via` first, a
-        straight line to each, without stopping (a path the hand must follow closely)."""
+        straight line to each, without stopping (a path the hand must follow closely); what
+        the arm touches goes into `contacts`, if given (a push's descent and retreat)."""
         world, arm = self.world, self.world.arm
         points = [arm.configuration(), *via, target]
         speeds = speed_fraction * arm.velocity_limits
@@ -387,9 +393,13 @@ class PokeSimulator:
             elapsed += world.time_step
             if on_step is not None:
                 on_step(sim_time + elapsed)
+            if contacts is not None:
+                contacts.update()
         return sim_time + elapsed
 
-    def _arm_in_collision(self, q: np.ndarray, ignore_object: bool = False) -> bool:
+    def arm_in_collision(self, q: np.ndarray, ignore_object: bool = False) -> bool:
+        """Whether the arm, teleported to `q`, touches the table, an obstacle or (unless
+        `ignore_object`) the object."""
         world = self.world
         world.arm.set_configuration(q)
         pb.performCollisionDetection(physicsClientId=world.client)

@@ -7,20 +7,21 @@ sim_bridge_node's `_execute`: the object's friction is the run's times the field
 where the object rests, the arm moves as the hardware would (`PokeSimulator.execute`: the
 transfer, the approach, the strike, the lift and the slide, all in simulated time), and the
 object is observed as the tracker reports it (`noisy_pose`). The tracker's latency plays no
-part: every pose the loop observes is one the object rests at. A pick-and-place (the
-baseline's action, which the nodes do not carry) goes the same way, its motions those of
-`grasp.PickPlaceSimulator.execute`.
+part: every pose the loop observes is one the object rests at. A pick-and-place or a push
+(the baselines' actions, which the nodes do not carry) goes the same way, its motions those
+of `grasp.PickPlaceSimulator.execute` or `push.PushSimulator.execute`.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from poke_interfaces_py.domain import Action, PickPlaceAction, PlanarPose
+from poke_interfaces_py.domain import Action, PickPlaceAction, PlanarPose, PokeAction, PushAction
 from poke_interfaces_py.outcome import PokeOutcome
 from poke_interfaces_py.scenario import ObjectSpec, Scenario
 from poke_sim_bridge.disturbance import DisturbanceSettings, draw_run, generators, noisy_pose
 from poke_sim_bridge.grasp import PickPlaceSimulator
 from poke_sim_bridge.poke import PokeSimulator
+from poke_sim_bridge.push import PushSimulator
 from poke_sim_bridge.world import PokeWorld
 
 
@@ -45,7 +46,8 @@ class SimulatedRun:
         self._disturbance = disturbance
         self.world = PokeWorld(drawn, robots='all')
         self._simulator = PokeSimulator(self.world)
-        self._pick_place = PickPlaceSimulator(self._simulator)
+        self._executors = {PokeAction: self._simulator, PushAction: PushSimulator(self._simulator),
+                           PickPlaceAction: PickPlaceSimulator(self._simulator)}
 
     def close(self) -> None:
         self.world.close()
@@ -61,13 +63,12 @@ class SimulatedRun:
         return noisy_pose(self.world.object_pose(), self._disturbance, self._pose_rng)
 
     def strike(self, action: Action) -> ExecutedStrike:
-        """Execute `action` (a poke, or a pick-and-place) on the world as it is, the way
+        """Execute `action` (a poke, a push or a pick-and-place) on the world as it is, the way
         sim_bridge_node does."""
         rest = self.world.object_pose()
         friction = self.object.friction * self._field.factor(rest.x, rest.y)
         self.world.set_object_dynamics(friction, self.object.mass)
-        simulator = self._pick_place if isinstance(action, PickPlaceAction) else self._simulator
-        outcome = simulator.execute(action)
+        outcome = self._executors[type(action)].execute(action)
         observed = None if outcome.final_pose is None or outcome.infeasibility is not None \
             else noisy_pose(outcome.final_pose, self._disturbance, self._pose_rng)
         return ExecutedStrike(outcome, observed, friction)

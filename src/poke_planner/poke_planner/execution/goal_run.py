@@ -1,4 +1,5 @@
 """Closed-loop execution of poke plans without ROS: what the executor node decides, and why.
+(A push plan, the push baseline's in the table benchmark, is followed the same way.)
 
 A `GoalRun` follows one goal from acceptance to its terminal state (SPEC §5 vocabulary,
 `ExecutorState`). The node tells it what happened — a plan arrived, a poke ended with the
@@ -105,7 +106,7 @@ class GoalRun:
                            f'executing a plan of {plan.num_pokes} pokes')
 
     def next_action(self) -> Action:
-        """The poke to send now, re-anchored to where the object really rests.
+        """The poke (or push) to send now, re-anchored to where the object really rests.
 
         Within the replanning thresholds the object may rest a few centimetres from the
         planned pose; the poke is defined relative to the object, so it moves with it (the

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from poke_interfaces_py.domain import PlanarPose, PokeAction, wrap_angle
+from poke_interfaces_py.domain import Action, PlanarPose, wrap_angle
 from poke_interfaces_py.settings import check_settings, setting
 from poke_planner.planning.propagator import Propagator
 
@@ -118,7 +118,7 @@ class ObjectEstimator:
                 'object_friction_std': estimate.friction_std,
                 'object_mass_std': estimate.mass_std}
 
-    def update(self, start: PlanarPose, action: PokeAction,
+    def update(self, start: PlanarPose, action: Action,
                observed: PlanarPose) -> ObjectEstimate:
         """Weigh every candidate by how well it explains `action` from `start` ending at rest at
         `observed`. A poke the model cannot simulate from `start` (its arm cannot make it

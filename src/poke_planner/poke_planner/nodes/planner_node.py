@@ -43,11 +43,11 @@ request to the same node gives the same plan; set another seed (at start-up or a
 for another.
 
 Parameters (config/planner.yaml documents each): `scenario`, `planner` (a name of the
-planning registry whose planner plans pokes, `NODE_PLANNERS`: the pick-and-place baseline's
-plans are not pokes, which is all the node's messages carry, so it is refused with that
-reason; the table benchmark runs it) and every `PlannerSettings` field under its own name,
-declared with their ranges by `poke_interfaces_py.parameters` (a number parameter also takes
-an integer).
+planning registry whose planner plans pokes, `NODE_PLANNERS`: the pick-and-place and push
+baselines' plans are not pokes, which is all the node's messages carry, so they are refused
+with that reason; the table benchmark runs them) and every `PlannerSettings` field under its
+own name, declared with their ranges by `poke_interfaces_py.parameters` (a number parameter
+also takes an integer).
 A bad value at start-up is logged as an error naming it and `main` returns 1. What a user
 changes while the stack runs may be set through the standard parameter services and applies
 from the next request: `time_budget_s`, `max_nodes`, `seed` (the search's; the poke data set

@@ -2,7 +2,8 @@
 
 Adding a planner is one module in this package (a `base.Planner` subclass) and one line in
 `PLANNERS`. The registry sits above the planners, so `base` never names an implementation;
-planner_node's `planner` parameter takes its choices from here.
+planner_node's `planner` parameter takes its choices from here (those that plan pokes), the
+benchmarks take any.
 
 Every planner is listed, also those that need an optional package that is not installed
 (OMPL's, `requirements-ompl.txt`): the choices are the same on every install, and asking for
@@ -21,6 +22,7 @@ from poke_planner.planning.pick_and_place import PickAndPlace
 from poke_planner.planning.pokerrt import PokeRRT
 from poke_planner.planning.pokerrt_star import PokeRRTStar
 from poke_planner.planning.propagator import PropagatorFactory
+from poke_planner.planning.push import TwoLevelPush
 from poke_planner.planning.settings import PlannerSettings
 
 PLANNERS: dict[str, type[Planner]] = {planner.name: planner for planner in (
@@ -33,6 +35,7 @@ PLANNERS: dict[str, type[Planner]] = {planner.name: planner for planner in (
     LowImpulsePokeRRT,
     LowImpulsePokeRRTStar,
     PickAndPlace,
+    TwoLevelPush,
 )}
 """Planner classes by the name users choose them with (each class's `name`)."""
 

@@ -37,8 +37,10 @@ class Planner(abc.ABC):
     name = ''
     plans_pokes = True
     """Whether its plans are pokes only: the ROS nodes carry nothing else (PokeAction
-    messages), so planner_node refuses a planner that plans otherwise (the pick-and-place
-    baseline), which the table benchmark runs."""
+    messages), so planner_node refuses a planner that plans otherwise (the pick-and-place and
+    push baselines), which the table benchmark runs."""
+    action_name = 'poke'
+    """What its actions are called in reasons."""
 
     @classmethod
     def unavailable(cls) -> str | None:
@@ -150,6 +152,11 @@ class Planner(abc.ABC):
         arm better."""
         return self.reach
 
+    def max_travel(self) -> float:
+        """Farthest (m) one action moves the object beyond the reach, for the goal check: a
+        poke's longest slide (`max_slide`) unless a planner's actions go less far."""
+        return self.settings.max_slide
+
     @abc.abstractmethod
     def _solve(self, problem: PlanningProblem, termination: Termination,
                rng: np.random.Generator) -> PlanningResult:
@@ -183,8 +190,9 @@ class Planner(abc.ABC):
                     f'{self.validity.problem(PlanarPose(gx, gy, 0.0))}')
         base = self.scenario.poking_robot.base
         gap = math.hypot(gx - base[0], gy - base[1]) - goal.tolerance
-        if gap > self.reach + self.settings.max_slide:
+        farthest = self.reach + self.max_travel()
+        if gap > farthest:
             return (PlanResult.INVALID_GOAL,
-                    f'goal region is {gap:.2f} m from robot 1, farther than any poke can slide '
-                    f'the object ({self.reach + self.settings.max_slide:.2f} m)')
+                    f'goal region is {gap:.2f} m from robot 1, farther than any '
+                    f'{self.action_name} can move the object ({farthest:.2f} m)')
         return None

@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from poke_interfaces_py.domain import PlanarPose, PlanResult, PokeAction
+from poke_interfaces_py.domain import Action, PlanarPose, PlanResult
 from poke_interfaces_py.geometry import distance
 from poke_interfaces_py.scenario import Scenario
 from poke_planner.planning.actions import (
@@ -81,7 +81,7 @@ class PokeRRT(Planner):
         """Reconnect the tree around its new node `new`: PokeRRT keeps the tree as it grew
         (PokeRRT* chooses the new node's parent and rewires its neighbours)."""
 
-    def usable(self, start: PlanarPose, action: PokeAction, pose: PlanarPose,
+    def usable(self, start: PlanarPose, action: Action, pose: PlanarPose,
                first: bool) -> bool:
         """Whether the resting pose `pose` of `action` from `start` (the plan's `first` poke
         or a later one) may join the tree: clear of obstacles and on the table, and not a
@@ -96,7 +96,7 @@ class PokeRRT(Planner):
             tree.nodes[child.parent].pose, child.action, child.pose, child.pokes == 1)
 
     def candidate_actions(self, pose: PlanarPose, target: PlanarPose,
-                          rng: np.random.Generator) -> list[PokeAction]:
+                          rng: np.random.Generator) -> list[Action]:
         """Cone-filtered contact points with speeds drawn within their feasible range; contacts
         whose hand is predicted to hit an obstacle (`HandClearance`) skip the IK check."""
         settings, object_ = self.settings, self.scenario.object
@@ -113,13 +113,13 @@ class PokeRRT(Planner):
                                     self.settings.sample_margin, rng, (base[0], base[1]),
                                     self.reach)
 
-    def extend(self, tree: PokeTree, near: int, actions: list[PokeAction],
+    def extend(self, tree: PokeTree, near: int, actions: list[Action],
                score: Callable[[PlanarPose], float], problem: PlanningProblem,
                termination: Termination, stats: PlanningStats) -> int | None:
         """Simulate `actions` from node `near`; add the valid result of lowest `score` (its
         distance to q_rand), or the first result inside the goal region."""
         start = tree.nodes[near].pose
-        best: tuple[float, PlanarPose, PokeAction] | None = None
+        best: tuple[float, PlanarPose, Action] | None = None
         outcomes = self.rollouts.outcomes([(start, action) for action in actions])
         for action in actions:
             if termination.out_of_time():

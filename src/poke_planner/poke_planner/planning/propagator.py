@@ -18,8 +18,8 @@ from poke_interfaces_py.scenario import Scenario
 
 class Propagator(Protocol):
     def propagate(self, start: PlanarPose, action: Action) -> PokeOutcome:
-        """Where the object comes to rest after `action` (a poke, or a pick-and-place) from
-        `start`, and what went wrong."""
+        """Where the object comes to rest after `action` (a poke, a push or a pick-and-place)
+        from `start`, and what went wrong."""
 
     def max_speed(self, start: PlanarPose, action: PokeAction) -> float | Infeasibility:
         """The fastest feasible speed of `action`'s strike from `start`, or why none is."""

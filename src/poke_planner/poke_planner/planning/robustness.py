@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from poke_interfaces_py.domain import PlanarPose, PokeAction
+from poke_interfaces_py.domain import Action, PlanarPose
 from poke_interfaces_py.scenario import GoalRegion
 from poke_planner.planning.rollouts import Dynamics, Rollouts
 
@@ -101,7 +101,7 @@ class OutcomeCheck:
                                   goal.tolerance - min(goal_margin, goal.tolerance / 2.0))
         self._fraction, self._base, self._reach = fraction, base, reach
         self._nominal_target = self._target if nominal_margin else goal
-        self._outcomes: dict[tuple[PlanarPose, PokeAction, bool],
+        self._outcomes: dict[tuple[PlanarPose, Action, bool],
                              list[PlanarPose | None]] = {}
         self.checked_pokes = 0
 
@@ -110,7 +110,7 @@ class OutcomeCheck:
         """True if nothing is checked: no samples (robust_samples 0, or no spread)."""
         return not any(self._samples)
 
-    def reaches_goal(self, start: PlanarPose, action: PokeAction, pose: PlanarPose,
+    def reaches_goal(self, start: PlanarPose, action: Action, pose: PlanarPose,
                      first: bool) -> bool:
         """Whether the poke `action` from `start` (the plan's `first` poke or a later one),
         nominally resting at `pose`, counts as reaching the goal region."""
@@ -119,7 +119,7 @@ class OutcomeCheck:
         return not self._samples[not first] or \
             self._landed(start, action, first, self._target) >= self._fraction
 
-    def keeps_within_reach(self, start: PlanarPose, action: PokeAction, pose: PlanarPose,
+    def keeps_within_reach(self, start: PlanarPose, action: Action, pose: PlanarPose,
                            first: bool) -> bool:
         """Whether the poke (the plan's `first` or a later one) leaves the object where a
         further poke can act (or in the goal) under enough of the samples; only poses near
@@ -131,14 +131,14 @@ class OutcomeCheck:
                                          or self._goal.contains(end)) for end in ends)
         return kept >= self._fraction * len(ends)
 
-    def success(self, start: PlanarPose, action: PokeAction, first: bool) -> float:
+    def success(self, start: PlanarPose, action: Action, first: bool) -> float:
         """Fraction of the samples in which the poke ends in the goal region (NaN without
         samples: not checked)."""
         if not self._samples[not first]:
             return math.nan
         return self._landed(start, action, first, self._goal)
 
-    def _landed(self, start: PlanarPose, action: PokeAction, first: bool,
+    def _landed(self, start: PlanarPose, action: Action, first: bool,
                 region: GoalRegion) -> float:
         """Fraction of the samples in which the poke ends in `region`."""
         ends = self._sampled(start, action, first)
@@ -147,7 +147,7 @@ class OutcomeCheck:
     def _within(self, pose: PlanarPose, reach: float) -> bool:
         return math.hypot(pose.x - self._base[0], pose.y - self._base[1]) <= reach
 
-    def _sampled(self, start: PlanarPose, action: PokeAction,
+    def _sampled(self, start: PlanarPose, action: Action,
                  first: bool) -> list[PlanarPose | None]:
         """The poke's resting pose under every sample (None where the object was lost)."""
         key = (start, action, first)

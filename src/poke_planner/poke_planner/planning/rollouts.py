@@ -22,7 +22,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 
-from poke_interfaces_py.domain import Action, PlanarPose, PokeAction
+from poke_interfaces_py.domain import Action, PlanarPose
 from poke_interfaces_py.outcome import Infeasibility, PokeOutcome
 from poke_interfaces_py.scenario import Scenario
 from poke_planner.planning.propagator import Propagator, PropagatorFactory
@@ -30,7 +30,7 @@ from poke_planner.planning.propagator import Propagator, PropagatorFactory
 PARENT_CHECK_S = 1.0  # how often a worker checks that the planning process still exists
 
 Pair = tuple[PlanarPose, Action]
-"""A poke (or a pick-and-place) and the resting pose it starts from."""
+"""A poke (a push, or a pick-and-place) and the resting pose it starts from."""
 
 _worker_models: list[Propagator] = []  # in a worker process: the scene's, the bare table's
 
@@ -125,7 +125,7 @@ class Rollouts:
             return (self._model(table).propagate(start, action) for start, action in pairs)
         return iter(self._map(_outcomes, table, pairs))
 
-    def outcomes_under(self, start: PlanarPose, action: PokeAction,
+    def outcomes_under(self, start: PlanarPose, action: Action,
                        samples: Sequence[Dynamics]) -> list[PokeOutcome]:
         """The outcome of one poke under each of several object dynamics (robustness checks),
         split over the workers like a batch."""

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from poke_interfaces_py.domain import PlanarPose, PokeAction, PokePlan
+from poke_interfaces_py.domain import Action, PlanarPose, PokePlan
 from poke_interfaces_py.geometry import carry_pose, distances_to, reanchor
 from poke_planner.planning.problem import GraphSnapshot
 
@@ -17,7 +17,7 @@ class Node:
 
     pose: PlanarPose
     parent: int
-    action: PokeAction | None
+    action: Action | None
     pokes: int  # number of pokes from the root
 
 
@@ -37,7 +37,7 @@ class PokeTree:
     def __len__(self) -> int:
         return len(self.nodes)
 
-    def add(self, pose: PlanarPose, parent: int, action: PokeAction | None) -> int:
+    def add(self, pose: PlanarPose, parent: int, action: Action | None) -> int:
         index = len(self.nodes)
         if index == len(self._xyz):
             self._xyz = np.concatenate([self._xyz, np.empty_like(self._xyz)])
@@ -105,7 +105,7 @@ class PokeTree:
         if self.failures[index] >= max_failures * (4 if index == 0 else 1):
             self.active[index] = False
 
-    def reconnect(self, index: int, parent: int, action: PokeAction, pose: PlanarPose) -> None:
+    def reconnect(self, index: int, parent: int, action: Action, pose: PlanarPose) -> None:
         """Node `index` is reached from node `parent` by `action` and rests at `pose` from now
         on. Its subtree moves with it: each later poke is re-anchored to the moved pose and its
         resting pose carried rigidly (a prediction the caller replays before trusting it),
@@ -124,7 +124,7 @@ class PokeTree:
                       reanchor(node.action, parent_was, parent_now))
             stack += [(grandchild, was) for grandchild in children.get(child, [])]
 
-    def _set(self, index: int, pose: PlanarPose, parent: int, action: PokeAction) -> None:
+    def _set(self, index: int, pose: PlanarPose, parent: int, action: Action) -> None:
         pokes = self.nodes[parent].pokes + 1
         self.nodes[index] = Node(pose, parent, action, pokes)
         self._xyz[index] = (pose.x, pose.y, pose.yaw)

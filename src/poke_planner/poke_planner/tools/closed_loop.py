@@ -16,6 +16,10 @@ every strike (the arm's transfer, approach, strike and lift, and the slide: at r
 pace, as long as the hardware would take). The planning budget is over the whole goal, as
 in the paper (a trial fails if no plan is found in 240 s): each request gets what is left.
 The node's wall-clock timeouts have no part here; the budget and max_replans end a goal.
+
+A push plan (the `push` baseline, which the nodes do not carry) goes through the same loop:
+each push re-anchored to where the object rests, executed by `SimulatedRun.strike`, learnt
+from, and replanned on drift as the executor does for pokes.
 """
 from __future__ import annotations
 

@@ -57,10 +57,12 @@ PAPER_TASK_TIME: dict[str, PaperRow] = {
     'low_impulse_pokerrt': (123.71, 328.66, 322.28, 135.80, None, None),
     'low_impulse_pokerrt_star': (169.87, 378.90, 346.70, 165.91, None, None),
     'pick_and_place': (16.29, 17.71, 16.14, None, 19.15, None),
+    'push': (122.68, 284.78, 249.32, 117.58, None, None),  # the Two-Level Push Planner
 }
 PAPER_POKES: dict[str, PaperRow] = {
     'pokerrt': (6.10, 8.21, 7.94, 6.77, 4.56, 8.17),
     'pokerrt_star': (3.93, 4.62, 4.49, 4.76, 3.71, 3.65),
+    'push': (8.72, 8.61, 7.68, 8.53, None, None),
 }
 # Table I's spreads: standard deviation of the task time per scenario, and the success rate
 # averaged over S1-S6 with its standard deviation across the scenarios.
@@ -70,6 +72,7 @@ PAPER_TASK_TIME_STD: dict[str, PaperRow] = {
     'low_impulse_pokerrt': (36.72, 107.18, 138.05, 32.91, None, None),
     'low_impulse_pokerrt_star': (71.28, 122.21, 111.71, 44.87, None, None),
     'pick_and_place': (3.76, 3.81, 3.25, None, 4.99, None),
+    'push': (47.07, 104.40, 68.30, 67.05, None, None),
 }
 PAPER_SUCCESS: dict[str, tuple[float, float]] = {
     'pokerrt': (0.88, 0.31),
@@ -77,6 +80,7 @@ PAPER_SUCCESS: dict[str, tuple[float, float]] = {
     'low_impulse_pokerrt': (0.63, 0.18),
     'low_impulse_pokerrt_star': (0.53, 0.28),
     'pick_and_place': (0.67, 0.00),
+    'push': (0.44, 0.26),
 }
 # The informed planner is set beside the paper's PokeRRT*, the planner it improves on.
 for _table in (PAPER_TASK_TIME, PAPER_TASK_TIME_STD, PAPER_SUCCESS, PAPER_POKES):
