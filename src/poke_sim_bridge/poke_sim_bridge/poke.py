@@ -8,6 +8,9 @@ arm starts at rest at the striking configuration and moves along the strike dire
 joint-velocity control until the end effector is `follow_through` past the contact point;
 then it retracts (teleported to its stowed configuration: in a rollout only the object's
 motion matters) and the object slides until it is at rest.
+
+The arm's joint-space moves, the contact record, the rest test and the collision check at a
+configuration are public: the push simulator (`poke_sim_bridge.push`) shares them.
 """
 from __future__ import annotations
 

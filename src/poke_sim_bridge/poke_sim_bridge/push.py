@@ -6,14 +6,14 @@ point, moves in a straight line along the push direction at the push speed until
 push distance past the contact point, stops (the object stops with it: at 5 cm/s on μ 0.3 a
 box let go would slide 0.4 mm), backs off the approach's standoff and lifts away.
 
-Feasibility, the whole path of the hand (`PushSimulator.path`): IK, hand pointing down with its
-yaw along the push, at the approach point and at waypoints every `waypoint_spacing` to the end
-point, at the backed-off point and above the approach and backed-off points (the descent and
-the lift); every one of those configurations free of the table and the obstacles (the approach
-also of the object), and so are `line_checks` configurations on each joint-space line of the
-descent and the retreat; consecutive waypoints less than `max_joint_step` apart in every joint
-(a larger step is IK changing branch: the hand would leave the line between them), and the
-joint speeds of the push within the URDF limits.
+Feasibility, the whole path of the hand (`PushSimulator.path`): IK, hand pointing down with
+its yaw along the push, at the approach point and at waypoints every `waypoint_spacing` to the
+end point, at the backed-off point and above the approach and backed-off points (the descent
+and the lift); every one of those configurations free of the table and the obstacles (the
+approach and the one above it also of the object), and so are `line_checks` configurations
+inside each joint-space line of the descent and the retreat; consecutive waypoints less than
+`max_joint_step` apart in every joint (a larger step is IK changing branch: the hand would
+leave the line between them), and the joint speeds of the push within the URDF limits.
 
 Push: joint-position control along the waypoints, timed so that the hand moves at the push
 speed, then held for the settle time. Contact is kept if the hand touches the object from its
@@ -108,7 +108,7 @@ class PushSimulator:
             return Infeasibility(InfeasibleKind.NO_APPROACH,
                                  'no approach from above the approach point, or no retreat '
                                  'after the push (IK failed)')
-        lines = ((above, waypoints[0], False), (waypoints[-1], back, True), (back, lift, True))
+        lines = ((waypoints[0], above, False), (waypoints[-1], back, True), (back, lift, True))
         if any(self._line_collides(start, end, ignore_object)
                for start, end, ignore_object in lines):
             return Infeasibility(InfeasibleKind.PUSH_PATH_COLLISION,
@@ -208,12 +208,12 @@ class PushSimulator:
         return sim_time + elapsed, contact_lost or not touched, lost
 
     def _line_collides(self, start: np.ndarray, end: np.ndarray, ignore_object: bool) -> bool:
-        """Whether the arm collides at any of `line_checks` configurations inside the
-        joint-space line from `start` to `end` (the path the execution's move follows)."""
+        """Whether the arm collides at `end` or at any of `line_checks` configurations inside
+        the joint-space line to it from `start` (the path the execution's move follows)."""
         checks = self.settings.line_checks
         return any(self.arm.arm_in_collision(start + (k / (checks + 1)) * (end - start),
                                              ignore_object)
-                   for k in range(1, checks + 1))
+                   for k in range(1, checks + 2))
 
     def _outcome(self, sim_time: float, contacts: Contacts, contact_lost: bool, off_table: bool,
                  tipped: bool, path: PushPath) -> PokeOutcome:
