@@ -17,8 +17,8 @@ with the hand in contact throughout (`poke_sim_bridge.push`). A push that loses 
 no push, and is rejected like one that hits something.
 
 A push moves the object only as far as the hand goes: the object can end no farther from
-robot 1 than a contour point within the arm's reach, plus the finger's front
-(HAND_LEAD), so goals beyond that are refused at once (INVALID_GOAL).
+robot 1 than a contour point within the arm's reach, plus the hand's lead (HAND_LEAD), so
+goals beyond that are refused at once (INVALID_GOAL).
 
 The ROS nodes carry pokes only (PokeAction messages): `plans_pokes` is False, so
 planner_node refuses this planner; the table benchmark's closed loop runs it.
