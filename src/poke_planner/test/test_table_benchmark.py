@@ -58,8 +58,10 @@ def test_a_closed_loop_trial_of_s1_with_pokerrt_succeeds(s1_twice):
 
 
 def test_a_closed_loop_trial_of_s1_with_the_push_baseline_succeeds():
+    # A push rollout costs about 15 poke rollouts: its plans take 10-25 s on a loaded 2-core
+    # machine, so it gets more than the other trials' budget.
     spec = TrialSpec('push', load_scenario('s1'), 0, 7, 'full', '',
-                     table_benchmark.loop_config(BUDGET_S, ''))
+                     table_benchmark.loop_config(4 * BUDGET_S, ''))
     trial = run_trial(spec)
     assert trial.succeeded and trial.failure == '', trial.reason
     assert trial.goal_distance_m <= 0.05 and trial.pokes >= 4  # 0.43 m, 14.5 cm a push at most
