@@ -148,7 +148,7 @@ class PushSimulator:
         the arm is to above the approach point, down, the push, back off, up and back to the
         stowed configuration, then the object settles. `on_phase` hears 'MOVING',
         'STRIKING' (the push) and 'RETRACTING'."""
-        world, arm = self.world, self.world.arm
+        arm = self.world.arm
         resting = arm.configuration()  # IK queries teleport the arm: put it back afterwards
         path = self.path(action)
         arm.set_configuration(resting)
