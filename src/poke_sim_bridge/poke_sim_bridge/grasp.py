@@ -189,10 +189,8 @@ class PickPlaceSimulator:
         """Carry out `action` on the world as it is, from where the arm is (the table
         benchmark's run: the nodes carry pokes only); `on_step` is called after every
         physics step with the simulated seconds since it began."""
-        arm = self.world.arm
-        resting = arm.configuration()  # IK queries teleport the arm: put it back afterwards
-        path = self.path(action)
-        arm.set_configuration(resting)
+        with self.world.arm.kept_still():
+            path = self.path(action)
         if isinstance(path, Infeasibility):
             return PokeOutcome.infeasible(path)
         with self._gripper():

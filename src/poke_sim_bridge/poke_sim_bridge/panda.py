@@ -6,7 +6,9 @@ lets us clamp to joint limits and stay deterministic (the seed is always explici
 """
 from __future__ import annotations
 
+import contextlib
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -83,6 +85,15 @@ class PandaArm:
 
     def configuration(self) -> np.ndarray:
         return self.joint_state()[0]
+
+    @contextlib.contextmanager
+    def kept_still(self) -> Iterator[None]:
+        """Put the arm back where it was after the block: IK queries teleport it."""
+        resting = self.configuration()
+        try:
+            yield
+        finally:
+            self.set_configuration(resting)
 
     def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Arm joint positions (rad) and velocities (rad/s) at the current state."""

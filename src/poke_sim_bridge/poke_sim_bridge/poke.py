@@ -255,9 +255,8 @@ class PokeSimulator:
         'STRIKING' and 'RETRACTING'; `on_step` is called after every physics step.
         """
         world, arm = self.world, self.world.arm
-        resting = arm.configuration()  # IK queries teleport the arm: put it back afterwards
-        configs = self._execution_configurations(action)
-        arm.set_configuration(resting)
+        with arm.kept_still():
+            configs = self._execution_configurations(action)
         if isinstance(configs, Infeasibility):
             return PokeOutcome.infeasible(configs)
         notify = on_phase or (lambda phase: None)

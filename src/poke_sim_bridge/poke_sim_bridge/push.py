@@ -149,9 +149,8 @@ class PushSimulator:
         stowed configuration, then the object settles. `on_phase` hears 'MOVING',
         'STRIKING' (the push) and 'RETRACTING'."""
         arm = self.world.arm
-        resting = arm.configuration()  # IK queries teleport the arm: put it back afterwards
-        path = self.path(action)
-        arm.set_configuration(resting)
+        with arm.kept_still():
+            path = self.path(action)
         if isinstance(path, Infeasibility):
             return PokeOutcome.infeasible(path)
         notify = on_phase or (lambda phase: None)
