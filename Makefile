@@ -68,8 +68,11 @@ bench-planner: build $(OMPL_STAMP)
 # replan) per planner and scenario, on a local Dask cluster of WORKERS processes (2 unless
 # given), or on the Dask scheduler at SCHEDULER (tcp://host:8786) if given. A rerun resumes
 # from bench_results/table.csv; the figures go to docs/benchmarks.
+# PLANNERS: every planner and baseline of Table I unless given.
 WORKERS ?= 2
-bench-table: build
+TABLE_PLANNERS := pokerrt,pokerrt_star,informed_pokerrt,low_impulse_pokerrt,low_impulse_pokerrt_star,push,pick_and_place,ompl_rrt,ompl_kpiece1,ompl_est
+bench-table: PLANNERS := $(if $(filter file,$(origin PLANNERS)),$(TABLE_PLANNERS),$(PLANNERS))
+bench-table: build $(OMPL_STAMP)
 	$(RUN) python -m poke_planner.tools.table_benchmark --trials $(TRIALS) --scenarios $(SCENARIOS) \
 		--planners $(PLANNERS) --workers $(WORKERS) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 

@@ -206,6 +206,14 @@ def test_generated_scenarios_run_random_trials_each_pooled_in_one_column(tmp_pat
     assert '1 per generated scenario' in out.out and '| S1 | generated (2) |' in out.out
 
 
+def test_a_sweep_runs_trial_index_by_trial_index_so_a_part_of_it_fills_every_cell():
+    s1, s3 = load_scenario('s1'), load_scenario('s3')
+    order = table_benchmark.sweep_order(['pokerrt', 'push'], [s1, s3], {'s1': 2, 's3': 1})
+    assert [(planner, scenario.name, trial) for planner, scenario, trial in order] == [
+        ('pokerrt', 's1', 0), ('push', 's1', 0), ('pokerrt', 's3', 0), ('push', 's3', 0),
+        ('pokerrt', 's1', 1), ('push', 's1', 1)]
+
+
 def _trial(planner, scenario, trial, succeeded, task_time_s, pokes):
     return TableTrial(planner, scenario, trial, 0, 'full', '', 240.0, succeeded,
                       '' if succeeded else 'OFF_TABLE', '', pokes, 0, 1, task_time_s,

@@ -85,7 +85,7 @@ def test_a_grasp_across_the_long_side_is_refused_as_too_wide(pick_place):
 
 
 def test_a_place_beyond_the_arms_reach_is_refused(pick_place):
-    far = PlanarPose(0.92, 0.0, 0.0)  # S6's goal: 0.92 m from robot 1
+    far = PlanarPose(0.92, 0.0, 0.0)  # in S6's goal region, 0.92 m from robot 1
     outcome = pick_place.simulate(START, PickPlaceAction(START, ACROSS_NARROW_SIDE, far, LIFT))
     assert outcome.infeasibility.kind is InfeasibleKind.PLACE_UNREACHABLE
 

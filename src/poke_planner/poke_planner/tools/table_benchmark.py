@@ -39,6 +39,7 @@ import yaml
 from distributed import Client, LocalCluster, as_completed
 from tqdm import tqdm
 
+from poke_interfaces_py.scenario import Scenario
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.settings import SettingError, setting_specs
 from poke_planner.execution.object_estimate import EstimatorSettings
@@ -105,6 +106,18 @@ def dask_client(scheduler: str | None, workers: int) -> Iterator[Client]:
         yield client
 
 
+def sweep_order(planners: Sequence[str], scenarios: Sequence[Scenario],
+                trials: dict[str, int]) -> list[tuple[str, Scenario, int]]:
+    """Every (planner, scenario, trial index) of a sweep, `trials[name]` per scenario, trial
+    index first: a sweep stopped part way (a day's sweep on one machine is run in parts, each
+    resuming from the CSV) leaves every cell with the same number of trials, give or take
+    one, instead of some cells complete and others empty."""
+    return [(planner, scenario, trial)
+            for trial in range(max(trials.values(), default=0))
+            for scenario in scenarios if trial < trials[scenario.name]
+            for planner in planners]
+
+
 def run_sweep(client: Client, specs: Sequence[TrialSpec], writer: TrialWriter[TableTrial],
               trials: list[TableTrial]) -> None:
     """Run `specs` on the client's workers, appending each row to `trials` and the CSV as it
@@ -166,9 +179,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(str(exc))
     generated = [s.name for path, s in zip(paths, scenarios) if path not in names]
     columns = {name: f'generated ({len(generated)})' for name in generated}
+    counts = {s.name: args.random_trials if s.name in columns else args.trials
+              for s in scenarios}
     specs = [TrialSpec(planner, scenario, trial, args.seed, args.disturbance, settings, config)
-             for scenario in scenarios for planner in planners
-             for trial in range(args.random_trials if scenario.name in columns else args.trials)]
+             for planner, scenario, trial in sweep_order(planners, scenarios, counts)]
     if args.fresh and args.csv.exists():
         args.csv.unlink()
     try:

@@ -7,9 +7,9 @@ tracker noise) and the plan requests' seeds, so trial k meets the same object wi
 planner and gives the same row on any worker of any machine, except for the wall-clock
 columns (`WALL_CLOCK_COLUMNS`).
 
-A worker process keeps its planners (built and prepared once per planner, scenario and
-settings: the object models are built before the first trial, as planner_node does at
-start-up, and timed in `models_s`) and the estimator's simulator, and runs one trial at a
+A worker process keeps its planners (one of each kind, built and prepared again when the
+scenario or the settings change: the object models are built before the trial, as
+planner_node does at start-up, and timed in `models_s`) and the estimator's simulator, and runs one trial at a
 time: PyBullet worlds are not shared between threads, so a worker with several threads runs
 its trials one after the other.
 """
@@ -139,8 +139,10 @@ def _planner(spec: TrialSpec) -> tuple[Planner, float]:
     if key in _planners:
         return _planners[key], 0.0
     for old in [k for k in _planners if k[0] == spec.planner]:
-        # Trials come scenario by scenario: one planner of a kind at a time, or a long sweep
-        # keeps every world it ever built.
+        # One planner of a kind at a time, or a long sweep keeps every world it ever built.
+        # A sweep goes trial index by trial index over the scenarios, so every trial builds
+        # its planner and pays for its goal's maps in its first plan, as a goal sent to
+        # planner_node does.
         _planners.pop(old).close()
     planner = make_planner(spec.planner, spec.scenario, SimPropagator, spec.config.planner)
     started = time.perf_counter()
