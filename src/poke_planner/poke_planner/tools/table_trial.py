@@ -9,9 +9,9 @@ columns (`WALL_CLOCK_COLUMNS`).
 
 A worker process keeps its planners (one of each kind, built and prepared again when the
 scenario or the settings change: the object models are built before the trial, as
-planner_node does at start-up, and timed in `models_s`) and the estimator's simulator, and runs one trial at a
-time: PyBullet worlds are not shared between threads, so a worker with several threads runs
-its trials one after the other.
+planner_node does at start-up, and timed in `models_s`) and the estimator's simulator, and
+runs one trial at a time: PyBullet worlds are not shared between threads, so a worker with
+several threads runs its trials one after the other.
 """
 from __future__ import annotations
 
