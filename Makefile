@@ -68,13 +68,12 @@ bench-planner: build $(OMPL_STAMP)
 # replan) per planner and scenario, on a local Dask cluster of WORKERS processes (2 unless
 # given), or on the Dask scheduler at SCHEDULER (tcp://host:8786) if given. A rerun resumes
 # from bench_results/table.csv; the figures go to docs/benchmarks.
-# PLANNERS: every planner and baseline of Table I unless given.
+# PLANNERS: every planner and baseline of Table I (the benchmark's default) unless given.
 WORKERS ?= 2
-TABLE_PLANNERS := pokerrt,pokerrt_star,informed_pokerrt,low_impulse_pokerrt,low_impulse_pokerrt_star,push,pick_and_place,ompl_rrt,ompl_kpiece1,ompl_est
-bench-table: PLANNERS := $(if $(filter file,$(origin PLANNERS)),$(TABLE_PLANNERS),$(PLANNERS))
 bench-table: build $(OMPL_STAMP)
 	$(RUN) python -m poke_planner.tools.table_benchmark --trials $(TRIALS) --scenarios $(SCENARIOS) \
-		--planners $(PLANNERS) --workers $(WORKERS) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
+		$(if $(filter file,$(origin PLANNERS)),,--planners $(PLANNERS)) --workers $(WORKERS) \
+		$(if $(SCHEDULER),--scheduler $(SCHEDULER))
 
 # One plan on 1 and on 2 rollout workers, seed by seed: SEEDS=5 per scenario unless given.
 SEEDS ?= 5

@@ -147,8 +147,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help='scenario names, files and random:COUNT[:SEED], comma-separated')
     parser.add_argument('--random-trials', type=int, default=1,
                         help='trials per generated scenario (default: 1)')
-    parser.add_argument('--planners', default='pokerrt,pokerrt_star',
-                        help=f"comma-separated, of {', '.join(planner_names())}")
+    parser.add_argument('--planners', default=','.join(planner_names()),
+                        help=f"comma-separated, of {', '.join(planner_names())} (default: all)")
     parser.add_argument('--workers', type=int, default=2,
                         help='worker processes of the local cluster (without --scheduler)')
     parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
