@@ -4,8 +4,8 @@
   separating-axis test) for footprints against obstacles.
 - The contour of the object's rectangular footprint, parameterised by arc length s in
   [0, perimeter), starting at the corner (+x, -y) of the object frame and running
-  counter-clockwise (the +x face first): contact points, outward normals, and the poke at a
-  contour point, which strikes along the inward normal from the striking point d_extend
+  counter-clockwise (the +x face first), or by face and offset from the face's centre
+  (`face_at`, `struck_face`): contact points, outward normals, and the poke at a contour point, which strikes along the inward normal from the striking point d_extend
   outside (`make_poke`), or the push there (`make_push`); `reanchor` moves a poke or a push,
   and `carry_pose` a pose, rigidly with the object, and `regrasp` a pick-and-place's grasp.
 - The configuration space C = (x, y, yaw): the weighted SE(2) `distance`.
@@ -54,35 +54,58 @@ def perimeter(size: tuple[float, ...]) -> float:
     return 2.0 * (size[0] + size[1])
 
 
+FACE_NORMALS: tuple[Vec2, ...] = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))
+"""Outward normals of the faces 0: +x, 1: +y, 2: -x, 3: -y in the object frame; a face's
+tangent is its normal turned a quarter turn counter-clockwise."""
+
+
+def face_length(size: tuple[float, ...], face: int) -> float:
+    return size[1] if face % 2 == 0 else size[0]
+
+
+def face_at(size: tuple[float, ...], s: float) -> tuple[int, float]:
+    """The face at arc length s and the offset from its centre along its tangent."""
+    s = s % perimeter(size)
+    for face in range(4):
+        length = face_length(size, face)
+        if s <= length or face == 3:
+            return face, s - length / 2.0
+        s -= length
+    raise AssertionError('unreachable')
+
+
 def contour_point(pose: PlanarPose, size: tuple[float, ...], s: float) -> tuple[Vec2, Vec2, float]:
     """World contact point, outward unit normal and distance to the nearest corner at arc length s."""
+    face, offset = face_at(size, s)
+    half = face_length(size, face) / 2.0
+    return _face_point(pose, size, face, offset) + (half - abs(offset),)
+
+
+def struck_face(pose: PlanarPose, size: tuple[float, ...], action: PokeAction) -> tuple[int, float]:
+    """The face of the object at `pose` that `action` strikes, and the contact point's offset
+    from the face's centre along its tangent."""
+    normal = _rotate(action.normal, -pose.yaw)
+    face = max(range(4), key=lambda f: FACE_NORMALS[f][0] * normal[0] + FACE_NORMALS[f][1] * normal[1])
+    local = _rotate((action.contact_point[0] - pose.x, action.contact_point[1] - pose.y), -pose.yaw)
+    nx, ny = FACE_NORMALS[face]
+    return face, -ny * local[0] + nx * local[1]
+
+
+def _face_point(pose: PlanarPose, size: tuple[float, ...], face: int,
+                offset: float) -> tuple[Vec2, Vec2]:
+    """World point `offset` along face `face` from its centre, and the face's outward normal."""
     hx, hy = size[0] / 2.0, size[1] / 2.0
-    # (first corner, tangent, outward normal, length) of the faces +x, +y, -x, -y.
-    faces = (((hx, -hy), (0.0, 1.0), (1.0, 0.0), 2 * hy),
-             ((hx, hy), (-1.0, 0.0), (0.0, 1.0), 2 * hx),
-             ((-hx, hy), (0.0, -1.0), (-1.0, 0.0), 2 * hy),
-             ((-hx, -hy), (1.0, 0.0), (0.0, -1.0), 2 * hx))
-    s = s % perimeter(size)
-    for (cx, cy), (tx, ty), normal, length in faces:
-        if s <= length:
-            break
-        s -= length
-    local = (cx + tx * s, cy + ty * s)
-    return _to_world(pose, local), _rotate(normal, pose.yaw), min(s, length - s)
+    nx, ny = FACE_NORMALS[face]
+    local = (nx * hx - ny * offset, ny * hy + nx * offset)
+    return _to_world(pose, local), _rotate((nx, ny), pose.yaw)
 
 
 def face_poke(pose: PlanarPose, size: tuple[float, ...], face: int, speed: float,
               d_extend: float, height: float, offset: float = 0.0) -> PokeAction:
-    """A poke on face `face` (0: +x, 1: +y, 2: -x, 3: -y in object frame), `offset` along it.
-
-    Convenience for tests and benchmarks: `offset` = 0 strikes the face's centre, through
-    the object's centre of mass.
-    """
-    hx, hy = size[0] / 2.0, size[1] / 2.0
-    normal = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))[face]
-    tangent = (-normal[1], normal[0])
-    local = (normal[0] * hx + tangent[0] * offset, normal[1] * hy + tangent[1] * offset)
-    return make_poke(_to_world(pose, local), _rotate(normal, pose.yaw), speed, d_extend, height)
+    """A poke on face `face` (`FACE_NORMALS`), `offset` along its tangent from its centre:
+    `offset` = 0 strikes through the object's centre of mass."""
+    point, normal = _face_point(pose, size, face, offset)
+    return make_poke(point, normal, speed, d_extend, height)
 
 
 def make_poke(contact: Vec2, normal: Vec2, speed: float, d_extend: float,

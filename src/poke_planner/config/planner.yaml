@@ -175,6 +175,15 @@ planner_node:
     # make bench-planner (20 trials): S3 4.95 pokes instead of 5.05, other scenarios within
     # 0.05 pokes, for 0.1-1.0 s more median planning.
     delta_q_proposals: 12
+    # A goal-expansion poke that stops within 2 goal tolerances of the goal's centre without
+    # reaching the goal is aimed again, up to this many times: its offset on the face and its
+    # speed corrected by a local model of the data set's pokes (models/poke_aim.py).
+    # Against 0 (planner_benchmark, 10 seeds per scenario, 30 generated, nominal object, the
+    # two runs side by side): S6 10/10 in a median 6.7 s instead of 9/10 in 19.5 s (0.37x the
+    # time, paired); S1-S4 and the generated tables within 6 % (the same 25/30), S5 1.3x
+    # (0.8 -> 1.1 s). Where the arm is slow (S6 from 0.78-0.83 m) most misses are short ones
+    # that want more speed than the arm has: aiming cannot help those.
+    aim_attempts: 2
     # informed PokeRRT's goal bias. Its goal samples run the informed best-first expansion (the data
     # set's predictions, the strike speed map and the pokes-to-go map pick what to simulate),
     # its main engine; uniform samples only keep it exploring. 0.5: in S5 (10 trials each) a

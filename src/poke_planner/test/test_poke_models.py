@@ -1,16 +1,19 @@
-"""Unit tests of informed PokeRRT's models: goal distance field, strike speed map, random-poke data set
-and pokes-to-go map. Each checks a model against what it stands for (geometry, the simulator)."""
+"""Unit tests of informed PokeRRT's models: goal distance field, strike speed map, random-poke data set,
+aimed pokes and pokes-to-go map. Each checks a model against what it stands for (geometry, the simulator)."""
 import math
 
 import numpy as np
 import pytest
 
 from poke_interfaces_py.domain import PlanarPose
-from poke_interfaces_py.geometry import make_poke
+from poke_interfaces_py.geometry import face_at, face_poke, make_poke, perimeter, struck_face
 from poke_interfaces_py.outcome import Infeasibility
 from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.planning.models.goal_distance import GoalDistanceField
-from poke_planner.planning.models.poke_dataset import load_or_compute_speed_map, load_or_generate
+from poke_planner.planning.models.poke_aim import PokeAim
+from poke_planner.planning.models.poke_dataset import (
+    PokeDataset, load_or_compute_speed_map, load_or_generate,
+)
 from poke_planner.planning.models.pokes_to_go import MapStopped, PokesToGoMap
 from poke_planner.planning.models.strike_grid import RESOLUTION as STRIKE_CELL, StrikeGrid
 from poke_planner.planning.rollouts import Rollouts
@@ -113,6 +116,72 @@ def test_data_set_predictions_transfer_to_other_resting_poses(s1, models):
         propagator.close()
     assert len(errors) >= 8
     assert np.median(errors) < 0.01
+
+
+def synthetic_slide(size, face, offset, speed):
+    """A model object's slide in its frame: 0.4 v^2 m long, turned 4 rad/m of offset away
+    from the face's inward normal."""
+    normal = ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))[face]
+    inward, tangent = (-normal[0], -normal[1]), (-normal[1], normal[0])
+    length, turn = 0.4 * speed ** 2, 4.0 * offset
+    along, across = length * math.cos(turn), length * math.sin(turn)
+    return (along * inward[0] + across * tangent[0], along * inward[1] + across * tangent[1])
+
+
+def test_an_aimed_poke_is_the_one_the_data_sets_local_model_says_ends_on_target():
+    """On an object whose slides the data set describes exactly, one aim is exact: the offset
+    that turns the slide onto the target, the speed that makes it as long."""
+    size = (0.09, 0.12, 0.06)
+    rng = np.random.default_rng(0)
+    rows = []
+    for s, speed in zip(rng.uniform(0.0, perimeter(size), 400), rng.uniform(0.3, 1.0, 400)):
+        face, offset = face_at(size, s)
+        rows.append((s, speed, *synthetic_slide(size, face, offset, speed), 0.0, 0.0))
+    aim = PokeAim(PokeDataset(np.array(rows), size), SETTINGS.d_extend, SETTINGS.corner_margin)
+    start = PlanarPose(0.5, 0.1, 0.7)
+    c, s = math.cos(start.yaw), math.sin(start.yaw)
+
+    def world_end(face, offset, speed):
+        dx, dy = synthetic_slide(size, face, offset, speed)
+        return PlanarPose(start.x + c * dx - s * dy, start.y + s * dx + c * dy, start.yaw)
+
+    poke = face_poke(start, size, 2, 0.6, SETTINGS.d_extend, 0.03, 0.01)
+    wanted = world_end(2, -0.005, 0.7)
+    aimed = aim.aim(start, poke, world_end(2, 0.01, 0.6), (wanted.x, wanted.y))
+    face, offset = struck_face(start, size, aimed)
+    assert face == 2
+    assert offset == pytest.approx(-0.005, abs=1e-3)
+    assert aimed.speed == pytest.approx(0.7, rel=0.01)
+    assert aimed.height == poke.height
+    behind = world_end(0, 0.0, 0.5)  # the opposite face's slide: away from face 2
+    assert aim.aim(start, poke, world_end(2, 0.01, 0.6), (behind.x, behind.y)) is None
+
+
+def test_an_aimed_poke_stops_closer_to_its_target_in_the_simulator(s1, models):
+    """A poke stopped short of its target, or past it, and a little to one side: the aimed
+    poke stops several times closer (what aiming buys the goal expansion). A face turns its
+    slides by a few degrees at most, so the targets lie within a tenth of the slide aside."""
+    dataset, _ = models
+    aim = PokeAim(dataset, SETTINGS.d_extend, SETTINGS.corner_margin)
+    propagator = SimPropagator(s1)
+    try:
+        misses = []
+        start = PlanarPose(0.45, -0.05, 0.2)
+        for face, offset, speed, (longer, aside) in (
+                (2, 0.0, 0.5, (0.4, 0.0)), (2, 0.02, 0.6, (-0.3, 0.05)),
+                (1, -0.01, 0.55, (0.2, -0.08)), (3, 0.015, 0.45, (0.5, 0.1))):
+            poke = face_poke(start, s1.object.size, face, speed, SETTINGS.d_extend,
+                             s1.object.half_height, offset)
+            end = propagator.propagate(start, poke).final_pose
+            dx, dy = end.x - start.x, end.y - start.y
+            target = (end.x + longer * dx - aside * dy, end.y + longer * dy + aside * dx)
+            aimed = aim.aim(start, poke, end, target)
+            stop = propagator.propagate(start, aimed).final_pose
+            misses.append(math.hypot(stop.x - target[0], stop.y - target[1]) /
+                          math.hypot(target[0] - end.x, target[1] - end.y))
+    finally:
+        propagator.close()
+    assert np.median(misses) < 0.35, misses
 
 
 def test_pokes_to_go_is_zero_in_the_goal_and_needs_more_pokes_farther_away(s1, models):

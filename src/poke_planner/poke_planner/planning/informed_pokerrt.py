@@ -15,6 +15,11 @@ start), returning the plan with the fewest pokes. What it adds:
   lands): a best-first (A*-like) search whose successors are generated a few at a time, best
   predicted first, and every valid one joins the tree. For a uniform q_rand, among the nodes
   within r of it (r = mean displacement of random pokes) the one with the fewest pokes.
+- aimed pokes: a goal-expansion poke that stops near the goal (within AIM_RADIUS goal
+  tolerances) without reaching it is struck again from the same node with its offset on the
+  face and its speed corrected towards the goal's centre (`PokeAim`), up to `aim_attempts`
+  times: the data set's pokes land on discrete spots around a node, and near the edge of
+  robot 1's reach few of them fall in the goal region.
 - rewiring by poke count: a new node makes every node within `rewire_radius_fraction` · r of
   it that needs more pokes inactive (and is dropped itself if such a node needs no more), and
   nodes that cannot beat the best plan even if every further poke went as far as the farthest
@@ -42,6 +47,7 @@ from poke_interfaces_py.geometry import distance
 from poke_interfaces_py.outcome import Infeasibility, PokeOutcome
 from poke_interfaces_py.scenario import GoalRegion, Scenario
 from poke_planner.planning.models.goal_distance import GoalDistanceField
+from poke_planner.planning.models.poke_aim import PokeAim
 from poke_planner.planning.models.poke_dataset import (
     PokeDataset, load_or_compute_speed_map, load_or_generate,
 )
@@ -60,6 +66,9 @@ from poke_planner.planning.tree import PokeTree
 KEPT_MODELS = 8
 """Objects whose data set and goal maps a planner keeps in memory besides the current one:
 rebuilding the goal maps for an object it planned for a replan ago takes 1-2 s (S1)."""
+AIM_RADIUS = 2.0
+"""A poke from the goal expansion that stops within this many goal tolerances of the goal's
+centre, without reaching the goal, is aimed again (`aim_attempts`)."""
 REACH_DIRECTIONS = 0.75
 """Share of strike directions the arm must be able to make for a radius to count as within
 its poking reach (`InformedPokeRRT.poke_reach`)."""
@@ -116,6 +125,7 @@ class InformedPokeRRT(PokeRRT):
         self._speed_map: StrikeSpeedMap | None = None
         self._goal_maps: tuple[GoalRegion, GoalDistanceField, PokesToGoMap] | None = None
         self._strike_grid: StrikeGrid | None = None
+        self._poke_aim: PokeAim | None = None
         # The models of the last few objects planned for, by (friction, mass), most recent
         # last: the executor's estimate moves back and forth between neighbouring values.
         self._kept_models: OrderedDict[tuple[float, float], _ObjectModels] = OrderedDict()
@@ -126,6 +136,14 @@ class InformedPokeRRT(PokeRRT):
         if self._dataset is None:
             self._dataset = load_or_generate(self.scenario, self.settings, self.rollouts)
         return self._dataset
+
+    @property
+    def poke_aim(self) -> PokeAim:
+        """Aimed pokes from the current object's data set."""
+        if self._poke_aim is None or self._poke_aim.dataset is not self.dataset:
+            self._poke_aim = PokeAim(self.dataset, self.settings.d_extend,
+                                     self.settings.corner_margin)
+        return self._poke_aim
 
     @property
     def speed_map(self) -> StrikeSpeedMap:
@@ -266,7 +284,46 @@ class InformedPokeRRT(PokeRRT):
         for action in actions:
             if search.termination.out_of_time():
                 break
-            new = self.add_outcome(search, near, action, next(outcomes))
+            outcome = next(outcomes)
+            new = self.add_outcome(search, near, action, outcome)
+            if new is not None:
+                added.append(new)
+                if self.reached(search.tree, new):
+                    break
+            added += self.aimed(search, near, action, outcome)
+            if added and self.reached(search.tree, added[-1]):
+                break
+        return added
+
+    def aimed(self, search: _Search, near: int, action: PokeAction,
+              outcome: PokeOutcome) -> list[int]:
+        """Up to `aim_attempts` pokes from node `near`, each `action` aimed again at the goal's
+        centre from where the last one stopped (`PokeAim`), while they stop within AIM_RADIUS
+        tolerances of it and closer every time; the nodes they added. The data set's pokes
+        land on discrete spots around a node, and from near the edge of robot 1's reach (S6)
+        the goal region rarely holds one."""
+        goal, settings = search.problem.goal, self.settings
+        start = search.tree.nodes[near].pose
+        added: list[int] = []
+        miss = math.inf
+        for _ in range(settings.aim_attempts):
+            if not outcome.ok or search.termination.out_of_time():
+                break
+            end = outcome.final_pose
+            last_miss = math.dist((end.x, end.y), goal.position)
+            if last_miss > min(miss, AIM_RADIUS * goal.tolerance):
+                break
+            miss = last_miss
+            aimed = self.poke_aim.aim(start, action, end, goal.position)
+            if aimed is None:
+                break
+            speed = min(max(aimed.speed, settings.speed_min), settings.speed_max)
+            aimed = self.within_speed_limits(start, [dataclasses.replace(aimed, speed=speed)])
+            if not aimed:
+                break
+            action = aimed[0]
+            outcome = next(self.rollouts.outcomes([(start, action)]))
+            new = self.add_outcome(search, near, action, outcome)
             if new is not None:
                 added.append(new)
                 if self.reached(search.tree, new):
@@ -359,8 +416,15 @@ class InformedPokeRRT(PokeRRT):
         the map let through too fast is slowed down to the margin (it slides a little less
         than predicted, and is simulated anyway)."""
         settings, height = self.settings, self.scenario.object.half_height
-        candidates = [self.dataset.action(int(row), pose, settings.d_extend, height)
-                      for row in rows]
+        return self.within_speed_limits(pose, [self.dataset.action(int(row), pose,
+                                                                   settings.d_extend, height)
+                                               for row in rows])
+
+    def within_speed_limits(self, pose: PlanarPose,
+                            candidates: list[PokeAction]) -> list[PokeAction]:
+        """`candidates` from `pose` that the arm can make with `speed_margin` to spare, those
+        a little too fast slowed down to it (see `dataset_pokes`)."""
+        settings = self.settings
         limits = self.rollouts.max_speeds([(pose, action) for action in candidates])
         actions = []
         for action, limit in zip(candidates, limits):

@@ -154,6 +154,11 @@ class PlannerSettings:
         'informed_pokerrt only: data-set predictions re-simulated per extension (closest to '
         'q_rand, or fewest predicted pokes to go for the goal sample)',
         0, 1000)
+    aim_attempts: int = setting(
+        2,
+        'informed_pokerrt only: re-aimed pokes simulated after a goal-expansion poke that '
+        'stops near the goal (within 2 tolerances of its centre) without reaching it; 0: none',
+        0, 100)
     informed_goal_bias: float = setting(
         0.5,
         'informed_pokerrt only: probability that q_rand is the goal, in [0, 1]; its goal '
