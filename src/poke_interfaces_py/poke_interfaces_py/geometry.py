@@ -5,9 +5,10 @@
 - The contour of the object's rectangular footprint, parameterised by arc length s in
   [0, perimeter), starting at the corner (+x, -y) of the object frame and running
   counter-clockwise (the +x face first), or by face and offset from the face's centre
-  (`face_at`, `struck_face`): contact points, outward normals, and the poke at a contour point, which strikes along the inward normal from the striking point d_extend
-  outside (`make_poke`), or the push there (`make_push`); `reanchor` moves a poke or a push,
-  and `carry_pose` a pose, rigidly with the object, and `regrasp` a pick-and-place's grasp.
+  (`face_at`, `struck_face`): contact points, outward normals, and the poke at a contour
+  point, which strikes along the inward normal from the striking point d_extend outside
+  (`make_poke`), or the push there (`make_push`); `reanchor` moves a poke or a push, and
+  `carry_pose` a pose, rigidly with the object, and `regrasp` a pick-and-place's grasp.
 - The configuration space C = (x, y, yaw): the weighted SE(2) `distance`.
 
 Pure Python and numpy: the planners, the execution logic and the simulator share it.
@@ -66,12 +67,12 @@ def face_length(size: tuple[float, ...], face: int) -> float:
 def face_at(size: tuple[float, ...], s: float) -> tuple[int, float]:
     """The face at arc length s and the offset from its centre along its tangent."""
     s = s % perimeter(size)
-    for face in range(4):
+    for face in range(3):
         length = face_length(size, face)
-        if s <= length or face == 3:
+        if s <= length:
             return face, s - length / 2.0
         s -= length
-    raise AssertionError('unreachable')
+    return 3, s - face_length(size, 3) / 2.0
 
 
 def contour_point(pose: PlanarPose, size: tuple[float, ...], s: float) -> tuple[Vec2, Vec2, float]:
