@@ -1,13 +1,44 @@
 """Running a node: every node's main(), and spinning with the one rclpy shutdown race it meets."""
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
+from typing import Any
 
 import rclpy
-from rclpy.executors import Executor, ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
+from rclpy.task import Task
 
 from poke_interfaces_py.settings import SettingError
+
+HANDOVER_POLL_S = 0.0005
+"""How often the spin thread looks whether the pool has started the callback it handed over."""
+HANDOVER_TIMEOUT_S = 0.1
+"""Longest it waits for that (all pool threads busy): then it goes on as rclpy would."""
+
+
+class SteadyMultiThreadedExecutor(MultiThreadedExecutor):
+    """rclpy's MultiThreadedExecutor without the busy loop of ros2/rclpy#1452, which Jazzy's
+    rclpy 7.1.6 still has (fixed upstream by ros2/rclpy#1547): a callback handed to the thread
+    pool counts as ready work until a pool thread starts it, so spin hands it over again and
+    again, holding the GIL the pool threads need to start it. An idle stack (sim bridge,
+    planner, executor) spent 1.3 of this machine's 2 cores on that. Before it looks for more
+    work, this executor waits until the callback it handed over last has started."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._handed: Task | None = None
+
+    def wait_for_ready_callbacks(self, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        handed = self._handed
+        if handed is not None:
+            deadline = time.monotonic() + HANDOVER_TIMEOUT_S
+            while not (handed.executing() or handed.done()) and time.monotonic() < deadline:
+                time.sleep(HANDOVER_POLL_S)
+        ready = super().wait_for_ready_callbacks(*args, **kwargs)
+        self._handed = ready[0]
+        return ready
 
 
 def spin_until_shutdown(node: Node, executor: Executor | None = None) -> None:

@@ -47,7 +47,6 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -72,7 +71,7 @@ from poke_interfaces_py.reasons import SIM_BUSY
 from poke_interfaces_py.scenario import Scenario
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.settings import SettingError, setting
-from poke_interfaces_py.spinning import run_node
+from poke_interfaces_py.spinning import SteadyMultiThreadedExecutor, run_node
 from poke_interfaces_py.strike_interface import (
     StrikeRefusal, msg_to_strike, refused_status, strike_status,
 )
@@ -433,4 +432,4 @@ class SimBridgeNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the node until Ctrl-C or SIGTERM; exit code 1 if its configuration is invalid."""
-    return run_node(SimBridgeNode, NODE_NAME, args, MultiThreadedExecutor)
+    return run_node(SimBridgeNode, NODE_NAME, args, SteadyMultiThreadedExecutor)

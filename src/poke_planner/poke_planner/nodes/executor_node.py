@@ -60,7 +60,8 @@ simulated clock that runs fast (real_time_factor 0) or stops changes no timeout.
 Threads: callbacks only record what arrived and wake the worker thread, which runs one goal
 at a time; every wait of the worker is bounded and woken by callbacks, so cancel and new
 goals are answered while it plans or executes. Callbacks share one ReentrantCallbackGroup
-on a MultiThreadedExecutor, which also delivers the planner's answer while the worker waits.
+on a MultiThreadedExecutor (`spinning.SteadyMultiThreadedExecutor`), which also delivers the
+planner's answer while the worker waits.
 Parameters: config/executor.yaml, declared by `poke_interfaces_py.parameters` (a number
 parameter also takes an integer). The thresholds and timeouts may be set at run time through
 the standard parameter services and apply from the next goal (a goal keeps the values it
@@ -81,7 +82,6 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.context import Context
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
@@ -102,7 +102,7 @@ from poke_interfaces_py.reasons import GOAL_CANCELED, GOAL_PREEMPTED
 from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.settings import SettingError, setting, setting_specs
-from poke_interfaces_py.spinning import run_node
+from poke_interfaces_py.spinning import SteadyMultiThreadedExecutor, run_node
 from poke_interfaces_py.stamps import IncreasingStamps
 from poke_interfaces_py.validation import ContractError, validate_pose_stamped
 from poke_planner.execution.goal_run import GoalRun
@@ -438,4 +438,4 @@ class ExecutorNode(Node):
 def main(args: list[str] | None = None) -> int:
     """Run executor_node until Ctrl-C or SIGTERM; exit code 1 if a parameter is invalid."""
     return run_node(ExecutorNode, NODE_NAME, args,
-                    lambda: MultiThreadedExecutor(num_threads=NUM_THREADS))
+                    lambda: SteadyMultiThreadedExecutor(num_threads=NUM_THREADS))

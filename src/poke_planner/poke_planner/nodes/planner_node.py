@@ -30,7 +30,8 @@ INVALID_REQUEST with the check's reason.
 `tolerance > 0` overrides the `goal_tolerance` parameter. Off-table, in-obstacle and
 out-of-reach starts and goals are the planner's to refuse (INVALID_START / INVALID_GOAL).
 
-Concurrency: a MultiThreadedExecutor runs every callback in one ReentrantCallbackGroup.
+Concurrency: a MultiThreadedExecutor (`spinning.SteadyMultiThreadedExecutor`, without rclpy
+7.1.6's busy loop) runs every callback in one ReentrantCallbackGroup.
 Planning runs inside the service callback, on its worker thread, so the object-pose
 subscription keeps updating and other requests are answered meanwhile. The planner owns one
 PyBullet world and plans one request at a time: a request that arrives while another is
@@ -85,7 +86,6 @@ from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.context import Context
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import Header
@@ -113,7 +113,7 @@ from poke_interfaces_py.scenario import GoalRegion, Scenario
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
 from poke_interfaces_py.settings import SettingError, SettingSpec, setting, setting_specs
 from poke_interfaces_py.stamps import IncreasingStamps
-from poke_interfaces_py.spinning import run_node
+from poke_interfaces_py.spinning import SteadyMultiThreadedExecutor, run_node
 from poke_interfaces_py.validation import (
     ContractError, validate_pose_stamped, validate_tolerance,
 )
@@ -448,4 +448,4 @@ def main(args: list[str] | None = None) -> int:
     """Run planner_node until Ctrl-C or SIGTERM; exit code 1 if it cannot start with its
     parameters."""
     return run_node(PlannerNode, NODE_NAME, args,
-                    lambda: MultiThreadedExecutor(num_threads=NUM_THREADS))
+                    lambda: SteadyMultiThreadedExecutor(num_threads=NUM_THREADS))
