@@ -121,6 +121,12 @@ IDLE_REASON = f'waiting for a goal on {GOAL_TOPIC}'
 NUM_THREADS = 4
 """Executor threads for the callbacks; the goal logic has its own worker thread."""
 
+DELIVERY_GRACE_S = 1.0
+"""A wait judges the arm driver silent only after this long (`_wait`), so that what queued up
+while the goal's worker held the interpreter (building the estimator's simulator, say) is
+read first: at a load average of 5-6, a stack test's executor blamed a live sim bridge for
+3 s of silence at a goal's first wait."""
+
 WAKE_PERIOD_S = 0.1
 """Longest a wait of the worker goes without checking its deadlines and the driver."""
 
@@ -390,10 +396,14 @@ class ExecutorNode(Node):
 
         Ends the goal (GoalEnded) when it is canceled or preempted, the node shuts down, the
         goal's time is up, or the arm driver has been silent for driver_timeout_s (counted
-        from the goal's start at the earliest: the node may have started before the driver); at
-        `deadline`, ends it FAILED with `timeout_reason`, or returns None if that is None.
+        from the goal's start at the earliest: the node may have started before the driver;
+        and judged only once the wait has lasted DELIVERY_GRACE_S: work of the goal's own
+        before it, such as building the estimator's simulator, can hold back the callbacks
+        that note the driver's messages); at `deadline`, ends it FAILED with
+        `timeout_reason`, or returns None if that is None.
         """
         silent_limit = self.parameters.driver_timeout_s
+        judged_from = time.monotonic() + DELIVERY_GRACE_S
         with self._changed:
             while True:
                 if self._stopping:
@@ -407,7 +417,8 @@ class ExecutorNode(Node):
                 if now >= ticket.deadline:
                     raise GoalEnded(ExecutorState.FAILED, 'the goal was not reached within '
                                     f'{self.parameters.goal_timeout_s:g} s', FailureCause.TIMEOUT)
-                if now - max(self._driver.last_heard, ticket.started) > silent_limit:
+                if now - max(self._driver.last_heard, ticket.started) > silent_limit \
+                        and now >= judged_from:
                     raise GoalEnded(ExecutorState.FAILED,
                                     'the arm driver (sim bridge) is silent: no object pose and '
                                     f'no strike status for {silent_limit:g} s', FailureCause.DRIVER)
