@@ -5,12 +5,13 @@ import numpy as np
 import pytest
 
 from poke_interfaces_py.domain import PlanarPose, PlanResult
-from poke_interfaces_py.geometry import carry_pose, distance, make_poke
+from poke_interfaces_py.geometry import carry_pose, distance, face_poke, make_poke
 from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.planning import make_planner
 from poke_planner.planning.actions import candidate_contacts, in_cone, sample_speeds
-from poke_planner.planning.informed_pokerrt import InformedPokeRRT
-from poke_planner.planning.problem import PlanningProblem, Termination
+from poke_interfaces_py.scenario import GoalRegion
+from poke_planner.planning.informed_pokerrt import CENTRED, InformedPokeRRT, _Search
+from poke_planner.planning.problem import PlanningProblem, PlanningStats, Termination
 from poke_planner.planning.sampling import ConfigurationSampler
 from poke_planner.planning.settings import PlannerSettings
 from poke_planner.planning.tree import PokeTree, fewest_pokes
@@ -114,8 +115,47 @@ def test_path_extraction_picks_the_goal_node_with_fewest_pokes():
     for k in range(3):
         chain = tree.add(PlanarPose(0.1 * (k + 1), 0.0, 0.0), chain, None)
     shortcut = tree.add(PlanarPose(0.3, 0.01, 0.0), 1, None)
-    assert fewest_pokes(tree, [chain, shortcut]) == shortcut
+    assert fewest_pokes(tree, [chain, shortcut], (0.3, 0.0)) == shortcut
     assert tree.path_to(shortcut) == [0, 1, shortcut]
+
+
+def test_of_the_plans_with_fewest_pokes_the_most_centred_landing_is_chosen():
+    tree = PokeTree(PlanarPose(0.0, 0.0, 0.0), yaw_weight=0.1)
+    edge = tree.add(PlanarPose(0.25, 0.0, 0.0), 0, None)
+    centred = tree.add(PlanarPose(0.29, 0.01, 0.0), 0, None)
+    farther = tree.add(PlanarPose(0.30, 0.0, 0.0), edge, None)
+    assert fewest_pokes(tree, [edge, farther, centred], (0.3, 0.0)) == centred
+
+
+def test_informed_pokerrt_aims_a_poke_that_reaches_the_goal_off_centre_at_its_centre():
+    # A goal 0.1 m ahead of the box (robot 1 strikes fast enough there) and a poke on the
+    # face behind it that lands 0.044 m short of the centre, inside the 0.05 m region.
+    s1 = load_scenario('s1')
+    start = PlanarPose(0.45, 0.1, 0.0)
+    problem = PlanningProblem(s1, start, GoalRegion((0.55, 0.1), 0.05))
+    planner = make_planner('informed_pokerrt', s1, SimPropagator,
+                           PlannerSettings(rollout_workers=1))
+    try:
+        field_, pokes_to_go = planner.goal_maps(problem.goal)
+        search = _Search(problem, Termination(60.0, 1000), PokeTree(start, 0.1), field_,
+                         pokes_to_go, np.random.default_rng(0), PlanningStats())
+
+        def missed(speed: float) -> tuple[float, list[float]]:
+            poke = face_poke(start, s1.object.size, 2, speed, planner.settings.d_extend,
+                             s1.object.half_height, 0.01)
+            outcome = next(planner.rollouts.outcomes([(start, poke)]))
+            added = planner.aimed(search, 0, poke, outcome)
+            return (math.dist(outcome.final_pose.position(), problem.goal.position),
+                    [math.dist(search.tree.nodes[i].pose.position(), problem.goal.position)
+                     for i in added])
+
+        short, aimed = missed(0.45)
+        assert CENTRED * 0.05 < short <= 0.05
+        assert aimed and min(aimed) < short / 2, (short, aimed)
+        centred, again = missed(0.6)
+        assert centred <= CENTRED * 0.05 and again == []  # centred already: no more pokes
+    finally:
+        planner.close()
 
 
 def test_a_reconnected_node_takes_its_subtree_along_with_fewer_pokes():

@@ -16,10 +16,13 @@ start), returning the plan with the fewest pokes. What it adds:
   predicted first, and every valid one joins the tree. For a uniform q_rand, among the nodes
   within r of it (r = mean displacement of random pokes) the one with the fewest pokes.
 - aimed pokes: a goal-expansion poke that stops near the goal (within AIM_RADIUS goal
-  tolerances) without reaching it is struck again from the same node with its offset on the
-  face and its speed corrected towards the goal's centre (`PokeAim`), up to `aim_attempts`
-  times: the data set's pokes land on discrete spots around a node, and near the edge of
-  robot 1's reach few of them fall in the goal region.
+  tolerances) without reaching it, or reaches it farther than CENTRED tolerances from its
+  centre, is struck again from the same node with its offset on the face and its speed
+  corrected towards the goal's centre (`PokeAim`), up to `aim_attempts` times: the data
+  set's pokes land on discrete spots around a node, near the edge of robot 1's reach few of
+  them fall in the goal region, and one that lands at the region's edge leaves no room for
+  what the model gets wrong. Of the plans with the fewest pokes, the one whose last poke
+  lands closest to the centre is returned.
 - rewiring by poke count: a new node makes every node within `rewire_radius_fraction` · r of
   it that needs more pokes inactive (and is dropped itself if such a node needs no more), and
   nodes that cannot beat the best plan even if every further poke went as far as the farthest
@@ -69,6 +72,10 @@ rebuilding the goal maps for an object it planned for a replan ago takes 1-2 s (
 AIM_RADIUS = 2.0
 """A poke from the goal expansion that stops within this many goal tolerances of the goal's
 centre, without reaching the goal, is aimed again (`aim_attempts`)."""
+CENTRED = 0.5
+"""... and so is one that reaches the goal farther than this many tolerances from its centre:
+S6's stack runs stranded boxes 6-10 cm from the centre of a 6 cm region, beyond reach, after
+last pokes planned to land 2-5 cm from it."""
 REACH_DIRECTIONS = 0.75
 """Share of strike directions the arm must be able to make for a radius to count as within
 its poking reach (`InformedPokeRRT.poke_reach`)."""
@@ -236,7 +243,8 @@ class InformedPokeRRT(PokeRRT):
                          self.settings.refine_time_fraction * (found - searching))
             self.improve(search, found + refine, stop_at_goal=False,
                          good_enough=predicted if math.isfinite(predicted) else 0.0)
-        return self.result(search.tree, search.goal_nodes, termination, search.stats)
+        return self.result(search.tree, search.goal_nodes, problem, termination,
+                           search.stats)
 
     def improve(self, search: _Search, deadline: float, stop_at_goal: bool,
                 good_enough: float = 0.0) -> None:
@@ -288,20 +296,18 @@ class InformedPokeRRT(PokeRRT):
             new = self.add_outcome(search, near, action, outcome)
             if new is not None:
                 added.append(new)
-                if self.reached(search.tree, new):
-                    break
             added += self.aimed(search, near, action, outcome)
-            if added and self.reached(search.tree, added[-1]):
+            if any(self.reached(search.tree, i) for i in added):
                 break
         return added
 
     def aimed(self, search: _Search, near: int, action: PokeAction,
               outcome: PokeOutcome) -> list[int]:
         """Up to `aim_attempts` pokes from node `near`, each `action` aimed again at the goal's
-        centre from where the last one stopped (`PokeAim`), while they stop within AIM_RADIUS
-        tolerances of it and closer every time; the nodes they added. The data set's pokes
-        land on discrete spots around a node, and from near the edge of robot 1's reach (S6)
-        the goal region rarely holds one."""
+        centre from where the last one stopped (`PokeAim`), while they stop off centre
+        (farther than CENTRED tolerances from it, within AIM_RADIUS) and closer every time;
+        the nodes they added. The data set's pokes land on discrete spots around a node, and
+        from near the edge of robot 1's reach (S6) the goal region rarely holds one."""
         goal, settings = search.problem.goal, self.settings
         start = search.tree.nodes[near].pose
         added: list[int] = []
@@ -311,7 +317,7 @@ class InformedPokeRRT(PokeRRT):
                 break
             end = outcome.final_pose
             last_miss = math.dist((end.x, end.y), goal.position)
-            if last_miss > min(miss, AIM_RADIUS * goal.tolerance):
+            if not CENTRED * goal.tolerance < last_miss <= min(miss, AIM_RADIUS * goal.tolerance):
                 break
             miss = last_miss
             aimed = self.poke_aim.aim(start, action, end, goal.position)
@@ -326,8 +332,6 @@ class InformedPokeRRT(PokeRRT):
             new = self.add_outcome(search, near, action, outcome)
             if new is not None:
                 added.append(new)
-                if self.reached(search.tree, new):
-                    break
         return added
 
     def extend_towards(self, search: _Search, near: int, target: PlanarPose) -> list[int]:

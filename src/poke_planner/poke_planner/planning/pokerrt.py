@@ -47,7 +47,7 @@ class PokeRRT(Planner):
         tree = PokeTree(problem.start, self.settings.yaw_weight)
         stats = PlanningStats()
         goal_nodes = self.grow(tree, problem, termination, rng, stats, stop_at_goal=True)
-        return self.result(tree, goal_nodes, termination, stats)
+        return self.result(tree, goal_nodes, problem, termination, stats)
 
     def grow(self, tree: PokeTree, problem: PlanningProblem, termination: Termination,
              rng: np.random.Generator, stats: PlanningStats, stop_at_goal: bool) -> list[int]:
@@ -142,11 +142,11 @@ class PokeRRT(Planner):
             return None
         return tree.add(best[1], near, best[2])
 
-    def result(self, tree: PokeTree, goal_nodes: list[int], termination: Termination,
-               stats: PlanningStats) -> PlanningResult:
+    def result(self, tree: PokeTree, goal_nodes: list[int], problem: PlanningProblem,
+               termination: Termination, stats: PlanningStats) -> PlanningResult:
         stats.num_nodes = len(tree)
         if goal_nodes:
-            best = fewest_pokes(tree, goal_nodes)
+            best = fewest_pokes(tree, goal_nodes, problem.goal.position)
             plan = tree.plan_to(best)
             return PlanningResult(PlanResult.SUCCESS,
                                   f'found a plan with {plan.num_pokes} pokes', plan, stats,

@@ -76,11 +76,11 @@ class PokeRRTStar(PokeRRT):
             goal_nodes += self.grow(tree, problem, CutShort(termination, found + refine), rng, stats,
                                     stop_at_goal=False)
         while goal_nodes:
-            best = fewest_pokes(tree, goal_nodes)
+            best = fewest_pokes(tree, goal_nodes, problem.goal.position)
             if self._replayed(tree, best):
-                return self.result(tree, [best], termination, stats)
+                return self.result(tree, [best], problem, termination, stats)
             goal_nodes.remove(best)
-        return self.result(tree, [], termination, stats)
+        return self.result(tree, [], problem, termination, stats)
 
     def connect(self, tree: PokeTree, new: int, termination: Termination,
                 stats: PlanningStats) -> None:

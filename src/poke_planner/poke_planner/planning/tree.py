@@ -148,6 +148,8 @@ class PokeTree:
                              tuple(n.parent for n in self.nodes), tuple(path or ()))
 
 
-def fewest_pokes(tree: PokeTree, goal_nodes: list[int]) -> int:
-    """The goal node reached with the fewest pokes (ties: the earliest found)."""
-    return min(goal_nodes, key=lambda i: (tree.nodes[i].pokes, i))
+def fewest_pokes(tree: PokeTree, goal_nodes: list[int], centre: tuple[float, float]) -> int:
+    """The goal node reached with the fewest pokes; of those, the one resting closest to the
+    goal region's `centre` (the most room for what the model leaves out), then the earliest."""
+    return min(goal_nodes, key=lambda i: (tree.nodes[i].pokes,
+                                          math.dist(tree.nodes[i].pose.position(), centre), i))
