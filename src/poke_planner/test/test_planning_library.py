@@ -6,10 +6,10 @@ import pytest
 
 from poke_interfaces_py.domain import PlanarPose, PlanResult
 from poke_interfaces_py.geometry import carry_pose, distance, face_poke, make_poke
+from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.planning import make_planner
 from poke_planner.planning.actions import candidate_contacts, in_cone, sample_speeds
-from poke_interfaces_py.scenario import GoalRegion
 from poke_planner.planning.informed_pokerrt import CENTRED, InformedPokeRRT, _Search
 from poke_planner.planning.problem import PlanningProblem, PlanningStats, Termination
 from poke_planner.planning.sampling import ConfigurationSampler
