@@ -294,10 +294,9 @@ class InformedPokeRRT(PokeRRT):
                 break
             outcome = next(outcomes)
             new = self.add_outcome(search, near, action, outcome)
-            if new is not None:
-                added.append(new)
-            added += self.aimed(search, near, action, outcome)
-            if any(self.reached(search.tree, i) for i in added):
+            fresh = ([] if new is None else [new]) + self.aimed(search, near, action, outcome)
+            added += fresh
+            if any(self.reached(search.tree, i) for i in fresh):
                 break
         return added
 
