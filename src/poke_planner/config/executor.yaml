@@ -92,3 +92,10 @@ executor_node:
       # 7 % off after three S1 pokes under tracker noise.
       position_sigma_m: 0.01
       yaw_sigma_rad: 0.08
+      # No candidate explains a poke worse than one 3 spreads off: one poke the simulator
+      # does not reproduce (the friction field, a contact grazed) can no longer rule out the
+      # true friction for good. On 44 recorded robust closed-loop goals (S1-S5 and 6
+      # generated tables, 4 each, full disturbance) the median error against the friction
+      # the strikes met went from 0.048, 0.045, 0.038 after 1, 2, 3 pokes (no floor) to
+      # 0.049, 0.040, 0.034; on the generated tables alone after 2 pokes 0.065 -> 0.044.
+      outlier_sigmas: 3.0

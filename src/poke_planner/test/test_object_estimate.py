@@ -75,3 +75,36 @@ def test_the_planner_gets_the_estimate_on_a_lattice_of_the_nominal_object(model)
     assert cells == pytest.approx(round(cells))
     assert abs(friction - estimator.estimate().friction) <= NOMINAL.friction * step / 2 + 1e-12
     assert abs(mass - estimator.estimate().mass) <= NOMINAL.mass * step / 2 + 1e-12
+
+
+def test_a_slipperier_object_stopped_by_an_obstacle_pulls_the_estimate_down():
+    # S3: a 0.6 m/s poke towards the obstacle on the start-goal line. The nominal object
+    # stops 1.4 cm short of it; any object below 0.8 x nominal friction reaches it and rests
+    # against it. Candidates under which the object touches the obstacle explain that pose
+    # (the poke replayed through the contact), so the estimate moves below them.
+    s3 = load_scenario('s3')
+    nominal = s3.object
+    start = PlanarPose(0.40, 0.02, 0.0)
+    action = face_poke(start, nominal.size, 2, 0.6, 0.03, nominal.half_height)
+    true_friction = 0.75 * nominal.friction
+    with SimPropagator(s3) as model, \
+            SimPropagator(s3.with_object_dynamics(true_friction, nominal.mass)) as real:
+        executed = real.replay(start, action)
+        assert executed.object_collision, executed
+        estimate = ObjectEstimator(nominal.friction, nominal.mass, model).update(
+            start, action, executed.final_pose)
+    assert estimate.pokes == 1
+    assert estimate.friction < 0.85 * nominal.friction, estimate
+
+
+def test_one_poke_the_simulator_cannot_reproduce_does_not_rule_out_the_true_friction(model):
+    # The first poke is seen 8 cm beyond where any candidate puts it (a slippery patch, a
+    # tracker glitch); two ordinary pokes of the nominal object follow.
+    estimator = ObjectEstimator(NOMINAL.friction, NOMINAL.mass, model)
+    pose = NOMINAL.start
+    action = face_poke(pose, NOMINAL.size, 2, 0.6, 0.03, NOMINAL.half_height)
+    rest = model.propagate(pose, action).final_pose
+    estimator.update(pose, action, PlanarPose(rest.x + 0.08, rest.y, rest.yaw))
+    with SimPropagator(S1) as real:
+        *_, estimate = struck(real, estimator, 2)
+    assert abs(estimate.friction / NOMINAL.friction - 1.0) <= 0.05, estimate

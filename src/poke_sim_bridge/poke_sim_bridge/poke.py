@@ -223,8 +223,13 @@ class PokeSimulator:
         return q_strike, q_contact, q_above, q_lift
 
     def simulate(self, start: PlanarPose, action: PokeAction,
-                 on_step: StepHook | None = None) -> PokeOutcome:
-        """Poke the object resting at `start` with `action` and let it slide to rest."""
+                 on_step: StepHook | None = None, follow_contacts: bool = False) -> PokeOutcome:
+        """Poke the object resting at `start` with `action` and let it slide to rest.
+
+        A rollout stops where the object first touches an obstacle (a plan never uses such a
+        poke); with `follow_contacts` the object slides on through the contact to rest, as an
+        executed poke's does (what the estimator compares with where it was seen to rest).
+        An arm collision stops either."""
         world = self.world
         world.place_object(start)
         configs = self.strike_configurations(action)
@@ -233,11 +238,13 @@ class PokeSimulator:
             return PokeOutcome.infeasible(configs)
         world.arm.set_configuration(configs.strike)
         contacts = self.contacts()
-        sim_time = self._strike(action, 0.0, contacts, on_step)
+        stop = not follow_contacts
+        sim_time = self._strike(action, 0.0, contacts, on_step, stop_at_object_contact=stop)
         world.arm.stow()
         off_table = tipped = False
-        if not contacts.any:
-            sim_time, off_table, tipped = self.slide(sim_time, contacts, on_step)
+        if not (contacts.arm_collision or (stop and contacts.object_collision)):
+            sim_time, off_table, tipped = self.slide(sim_time, contacts, on_step,
+                                                     stop_at_object_contact=stop)
         return PokeOutcome(final_pose=world.object_pose(), sim_time=sim_time,
                            off_table=off_table, tipped=tipped,
                            arm_collision=contacts.arm_collision,

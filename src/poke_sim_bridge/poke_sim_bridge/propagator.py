@@ -27,6 +27,9 @@ class SimPropagator:
     def propagate(self, start: PlanarPose, action: Action) -> PokeOutcome:
         return self._simulators[type(action)].simulate(start, action)
 
+    def replay(self, start: PlanarPose, action: PokeAction) -> PokeOutcome:
+        return self.simulator.simulate(start, action, follow_contacts=True)
+
     def max_speed(self, start: PlanarPose, action: PokeAction) -> float | Infeasibility:
         return self.simulator.max_speed(start, action)
 

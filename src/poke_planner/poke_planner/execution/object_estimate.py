@@ -5,9 +5,14 @@ exactly. After every executed poke, `ObjectEstimator` re-simulates that poke (as
 the pose the object was observed at) under each candidate of a grid of (friction, mass)
 around the nominal object, and weighs the candidate by how well it explains where the
 object was observed to come to rest: a Gaussian in the position and yaw errors, wide enough
-for the tracker noise at both ends of the poke and the simulator's own scatter. The grid
-starts from a Gaussian prior around nominal, so one poke moves the estimate only as far as
-it is informative. The posterior's mean and standard deviation are the estimate.
+for the tracker noise at both ends of the poke and the simulator's own scatter, with a floor
+(`outlier_sigmas`): the simulator cannot reproduce every poke (a friction that varies over the
+table, a grazing contact), and a candidate that explains one poke badly loses to a better
+one, but is never ruled out for good by it. The poke is re-simulated as it was executed, the
+object followed through any contact with an obstacle to rest (`Propagator.replay`); a
+candidate under which the arm hits something or the object is lost explains an object seen
+at rest on the table no better than the floor. The grid starts from a Gaussian prior around
+nominal, so one poke moves the estimate only as far as it is informative. The posterior's mean and standard deviation are the estimate.
 
 A slide's length depends on friction much more than on mass (the arm drives the strike at a
 set speed whatever the object weighs): by default only the friction is estimated (one mass
@@ -44,6 +49,8 @@ class EstimatorSettings:
         0.0001, 1.0)
     yaw_sigma_rad: float = setting(
         0.08, 'spread (rad) of an observed resting yaw around the simulated one', 0.001, 3.2)
+    outlier_sigmas: float = setting(
+        3.0, 'no candidate explains a poke worse than one this many spreads off', 1.0, 100.0)
 
     def __post_init__(self) -> None:
         check_settings(self)
@@ -124,26 +131,28 @@ class ObjectEstimator:
         `observed`. A poke the model cannot simulate from `start` (its arm cannot make it
         there, or every candidate loses the object) teaches nothing and is ignored."""
         s = self.settings
-        log_likelihood = np.full(len(self._frictions), -np.inf)
+        floor = -0.5 * s.outlier_sigmas ** 2
+        log_likelihood = np.full(len(self._frictions), floor)
+        informative = False
         for i, (friction, mass) in enumerate(zip(self._frictions, self._masses)):
             self._propagator.set_object_dynamics(float(friction), float(mass))
-            outcome = self._propagator.propagate(start, action)
-            if not outcome.ok:
+            outcome = self._propagator.replay(start, action)
+            if outcome.final_pose is None or outcome.arm_collision or outcome.off_table \
+                    or outcome.tipped:
                 continue
+            informative = True
             end = outcome.final_pose
             position = math.hypot(end.x - observed.x, end.y - observed.y)
             yaw = wrap_angle(end.yaw - observed.yaw)
-            log_likelihood[i] = -0.5 * ((position / s.position_sigma_m) ** 2
-                                        + (yaw / s.yaw_sigma_rad) ** 2)
-        if np.isfinite(log_likelihood).any():
+            log_likelihood[i] = max(floor, -0.5 * ((position / s.position_sigma_m) ** 2
+                                                   + (yaw / s.yaw_sigma_rad) ** 2))
+        if informative:
             self._log_posterior = self._log_posterior + log_likelihood
             self._pokes += 1
         return self.estimate()
 
     def _weights(self) -> np.ndarray:
-        finite = np.isfinite(self._log_posterior)
-        weights = np.zeros_like(self._log_posterior)
-        weights[finite] = np.exp(self._log_posterior[finite] - self._log_posterior[finite].max())
+        weights = np.exp(self._log_posterior - self._log_posterior.max())
         return weights / weights.sum()
 
 

@@ -21,6 +21,11 @@ class Propagator(Protocol):
         """Where the object comes to rest after `action` (a poke, a push or a pick-and-place)
         from `start`, and what went wrong."""
 
+    def replay(self, start: PlanarPose, action: PokeAction) -> PokeOutcome:
+        """Where the object comes to rest after the poke `action` from `start` as executed:
+        followed through any contact with an obstacle, where `propagate` stops at the first
+        (the outcome still says it touched one). What an executed poke is compared with."""
+
     def max_speed(self, start: PlanarPose, action: PokeAction) -> float | Infeasibility:
         """The fastest feasible speed of `action`'s strike from `start`, or why none is."""
 
