@@ -124,6 +124,12 @@ planner_node:
     robust_samples: 8
     # Fraction of the samples in which the last poke must land in the goal region.
     robust_fraction: 0.9
+    # The checks simulate the samples lowest and highest friction first and stop once the
+    # verdict is sure (at 0.9 of 8, one miss decides). true: a reach (dead-end) check that
+    # needs every sample passes once those two do, since a slide's length follows the
+    # friction (the two gave the verdict of all eight in 386 of 388 checks, S1 and three
+    # generated scenes); the goal check always stays exact. false: all samples, exactly.
+    robust_bracket: true
     # ... and land this far (m) inside it, for what the samples leave out (tracker noise,
     # the friction field, the estimate's own error). Without it, plans aim at the goal's
     # edge: S1's last pokes landed 4.8 cm from the goal's centre (tolerance 5 cm), and in a

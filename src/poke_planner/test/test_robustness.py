@@ -111,6 +111,52 @@ def test_a_poke_that_may_leave_the_object_beyond_reach_is_a_dead_end(rollouts, p
     assert keeps(landed + 0.01, first=False)  # a later poke: no samples of the learnt spread
 
 
+def test_samples_come_lowest_and_highest_friction_first():
+    samples = ObjectSamples.draw(8, np.random.default_rng(5)).around(0.3, 0.1, SPREAD)
+    frictions = [f for f, _ in samples]
+    assert frictions[:2] == [min(frictions), max(frictions)]
+    assert sorted(frictions) == sorted(
+        f for f, _ in ObjectSamples.draw(8, np.random.default_rng(5)).around(0.3, 0.1, SPREAD))
+
+
+class CountingRollouts:
+    """The rollouts, counting the object samples simulated."""
+
+    def __init__(self, rollouts: Rollouts) -> None:
+        self.rollouts, self.workers, self.simulated = rollouts, rollouts.workers, 0
+
+    def outcomes_under(self, start, action, samples):
+        self.simulated += len(samples)
+        return self.rollouts.outcomes_under(start, action, samples)
+
+
+def test_a_check_simulates_only_the_samples_its_verdict_needs(rollouts, poke):
+    start, action, landing, samples, base = poke
+    landed = math.hypot(landing.x - base[0], landing.y - base[1])
+    far_goal = GoalRegion((0.2, -0.4), 0.05)
+
+    def check(goal: GoalRegion, reach: float, bracket: bool) -> tuple[OutcomeCheck,
+                                                                       CountingRollouts]:
+        counting = CountingRollouts(rollouts)
+        return OutcomeCheck(counting, goal, samples, [], 1.0, base, reach,
+                            bracket=bracket), counting
+    # Every sample must pass (robust_fraction 1). The reach's edge 3 cm past the nominal landing, which every sample stays short of (the
+    # slipperiest by 1 cm): with the bracket, the two extremes decide; without it, all 16
+    # samples are simulated to pass.
+    for bracket, simulated in ((True, 2), (False, len(samples))):
+        reach_check, counting = check(far_goal, landed + 0.03, bracket)
+        assert reach_check.keeps_within_reach(start, action, landing, first=True)
+        assert counting.simulated == simulated
+    # A goal at the edge of the landings: the slipperiest sample misses and decides it.
+    goal_check, counting = check(GoalRegion((landing.x - 0.045, landing.y), 0.05), 0.9,
+                                 bracket=True)
+    assert not goal_check.reaches_goal(start, action, landing, first=True)
+    assert counting.simulated == 1
+    # The predicted success needs every sample, and reuses the one simulated.
+    assert goal_check.success(start, action, first=True) < 1.0
+    assert counting.simulated == len(samples)
+
+
 def solved_under_spread(planner: Planner) -> PlanningResult:
     """S1's problem, planned for the nominal object under SPREAD (seed 0); closes `planner`."""
     try:

@@ -144,7 +144,7 @@ class Planner(abc.ABC):
                             samples.around(friction, mass, later),
                             self.settings.robust_fraction, (base[0], base[1]),
                             self.poke_reach(), self.settings.robust_goal_margin,
-                            nominal_margin=fallback)
+                            nominal_margin=fallback, bracket=self.settings.robust_bracket)
 
     def poke_reach(self) -> float:
         """Farthest object centre (m from robot 1's base) from which a poke can still move

@@ -19,10 +19,23 @@ numbers, so two pokes are compared under the same objects):
   slightly slipperier object ends beyond reach, short of the goal, where nothing can be
   done (S6's failure mode, and S1's and S2's, whose goals lie at the edge of the reach).
 With K = 0 (or no spread) every check is the nominal one and costs nothing.
+
+A check simulates the samples a batch at a time (one per rollout worker), the lowest and the
+highest friction first, and stops once its verdict cannot change: at robust_fraction 0.9 of
+8, a single sample that misses decides it. Most goal checks fail (308 of 344 measured on S1
+and three generated scenes, K = 8, spreads of 30 % and 5 %), so they cost one or two
+simulations instead of K. Most reach checks pass (276 of 388) and would need all K: with
+`bracket`, a reach check that needs every sample passes once the lowest and the highest
+friction do, since a slide's length follows the friction and the reach is a disc, so the
+samples between stop between those two. The two gave the verdict of all eight in 386 of the
+388 (and in 344 of the 344 goal checks, but a plan's last poke is what its predicted success
+is, so the goal check stays exact: in S1 a PokeRRT plan that passed on the two landed in the
+goal under 6 of 8).
 """
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,12 +77,16 @@ class ObjectSamples:
 
     def around(self, friction: float, mass: float,
                uncertainty: ObjectUncertainty) -> list[Dynamics]:
-        """The samples around the estimate with this spread; none if there is no spread."""
+        """The samples around the estimate with this spread, the lowest and the highest
+        friction first (the likeliest to fail a check: a slide's length follows the
+        friction); none if there is no spread."""
         if uncertainty.friction_std == 0.0 and uncertainty.mass_std == 0.0:
             return []
+        draws = sorted(zip(self.friction_z, self.mass_z))
+        draws = draws[:1] + draws[-1:] + draws[1:-1] if len(draws) > 1 else draws
         return [(max(MIN_SCALE * friction, friction + zf * uncertainty.friction_std),
                  max(MIN_SCALE * mass, mass + zm * uncertainty.mass_std))
-                for zf, zm in zip(self.friction_z, self.mass_z)]
+                for zf, zm in draws]
 
 
 def _truncated_unit(rng: np.random.Generator) -> float:
@@ -91,15 +108,18 @@ class OutcomeCheck:
 
     def __init__(self, rollouts: Rollouts, goal: GoalRegion, now: list[Dynamics],
                  later: list[Dynamics], fraction: float, base: tuple[float, float],
-                 reach: float, goal_margin: float = 0.0, nominal_margin: bool = False) -> None:
-        """`now`: samples for a plan's first poke; `later`: for the pokes after it. A sample
-        counts as reaching the goal `goal_margin` inside its region (at most half of it);
-        with `nominal_margin`, the nominal landing must too (without samples: the robust
-        search's nominal fallback)."""
+                 reach: float, goal_margin: float = 0.0, nominal_margin: bool = False,
+                 bracket: bool = False) -> None:
+        """`now`: samples for a plan's first poke; `later`: for the pokes after it (each as
+        `ObjectSamples.around` orders them). A sample counts as reaching the goal
+        `goal_margin` inside its region (at most half of it); with `nominal_margin`, the
+        nominal landing must too (without samples: the robust search's nominal fallback).
+        `bracket`: the reach check's shortcut (see the module docstring)."""
         self._rollouts, self._goal, self._samples = rollouts, goal, (now, later)
         self._target = GoalRegion(goal.position,
                                   goal.tolerance - min(goal_margin, goal.tolerance / 2.0))
         self._fraction, self._base, self._reach = fraction, base, reach
+        self._bracket = bracket
         self._nominal_target = self._target if nominal_margin else goal
         self._outcomes: dict[tuple[PlanarPose, Action, bool],
                              list[PlanarPose | None]] = {}
@@ -117,7 +137,8 @@ class OutcomeCheck:
         if not self._nominal_target.contains(pose):
             return False
         return not self._samples[not first] or \
-            self._landed(start, action, first, self._target) >= self._fraction
+            self._holds(start, action, first, lambda end: end is not None
+                        and self._target.contains(end), bracket=False)
 
     def keeps_within_reach(self, start: PlanarPose, action: Action, pose: PlanarPose,
                            first: bool) -> bool:
@@ -126,33 +147,49 @@ class OutcomeCheck:
         the edge of the reach are simulated."""
         if not self._samples[not first] or self._within(pose, self._reach - REACH_MARGIN):
             return True
-        ends = self._sampled(start, action, first)
-        kept = sum(end is not None and (self._within(end, self._reach)
-                                         or self._goal.contains(end)) for end in ends)
-        return kept >= self._fraction * len(ends)
+        return self._holds(start, action, first, lambda end: end is not None and (
+            self._within(end, self._reach) or self._goal.contains(end)), self._bracket)
 
     def success(self, start: PlanarPose, action: Action, first: bool) -> float:
         """Fraction of the samples in which the poke ends in the goal region (NaN without
         samples: not checked)."""
-        if not self._samples[not first]:
+        samples = self._samples[not first]
+        if not samples:
             return math.nan
-        return self._landed(start, action, first, self._goal)
-
-    def _landed(self, start: PlanarPose, action: Action, first: bool,
-                region: GoalRegion) -> float:
-        """Fraction of the samples in which the poke ends in `region`."""
-        ends = self._sampled(start, action, first)
-        return sum(end is not None and region.contains(end) for end in ends) / len(ends)
+        ends = self._sampled(start, action, first, len(samples))
+        return sum(end is not None and self._goal.contains(end) for end in ends) / len(ends)
 
     def _within(self, pose: PlanarPose, reach: float) -> bool:
         return math.hypot(pose.x - self._base[0], pose.y - self._base[1]) <= reach
 
-    def _sampled(self, start: PlanarPose, action: Action,
-                 first: bool) -> list[PlanarPose | None]:
-        """The poke's resting pose under every sample (None where the object was lost)."""
+    def _holds(self, start: PlanarPose, action: Action, first: bool,
+               accepts: Callable[[PlanarPose | None], bool], bracket: bool) -> bool:
+        """Whether the poke's resting pose `accepts` in at least `robust_fraction` of the
+        samples, simulating only as many as that takes (see the module docstring)."""
+        considered = len(self._samples[not first])
+        needed = math.ceil(self._fraction * considered - 1e-9)
+        if bracket and needed == considered:
+            considered = needed = min(2, considered)  # the lowest and highest friction
+        accepted = rejected = 0
+        while accepted < needed and rejected <= considered - needed:
+            ends = self._sampled(start, action, first, accepted + rejected + 1)
+            for end in ends[accepted + rejected:considered]:
+                accepted, rejected = (accepted + 1, rejected) if accepts(end) else \
+                    (accepted, rejected + 1)
+        return accepted >= needed
+
+    def _sampled(self, start: PlanarPose, action: Action, first: bool,
+                 count: int) -> list[PlanarPose | None]:
+        """The poke's resting poses (None where the object was lost) under at least the
+        first `count` samples: more simulated, a batch of one per rollout worker at a time,
+        if fewer are known."""
         key = (start, action, first)
         if key not in self._outcomes:
-            outcomes = self._rollouts.outcomes_under(start, action, self._samples[not first])
-            self._outcomes[key] = [o.final_pose if o.ok else None for o in outcomes]
+            self._outcomes[key] = []
             self.checked_pokes += 1
-        return self._outcomes[key]
+        ends, samples = self._outcomes[key], self._samples[not first]
+        while len(ends) < count:
+            batch = samples[len(ends):max(count, len(ends) + self._rollouts.workers)]
+            ends += [o.final_pose if o.ok else None
+                     for o in self._rollouts.outcomes_under(start, action, batch)]
+        return ends

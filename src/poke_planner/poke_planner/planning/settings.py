@@ -110,6 +110,11 @@ class PlannerSettings:
         'fraction of the object samples in which a last poke must land in the goal region '
         '(and a poke near the edge of the reach keep the object within it)',
         0.0, 1.0)
+    robust_bracket: bool = setting(
+        True,
+        'a reach check (dead end) that needs every object sample passes once the samples of '
+        'lowest and highest friction pass (a slide\'s length follows the friction and the reach '
+        'is a disc: the samples between stop between those two); false simulates them all')
     robust_goal_margin: float = setting(
         0.0,
         'a last poke counts as landing in the goal region under a sample only this far inside '
