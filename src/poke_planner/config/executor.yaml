@@ -92,10 +92,12 @@ executor_node:
       # 7 % off after three S1 pokes under tracker noise.
       position_sigma_m: 0.01
       yaw_sigma_rad: 0.08
-      # No candidate explains a poke worse than one 3 spreads off: one poke the simulator
+      # No candidate explains a poke worse than one 5 spreads off: one poke the simulator
       # does not reproduce (the friction field, a contact grazed) can no longer rule out the
       # true friction for good. On 44 recorded robust closed-loop goals (S1-S5 and 6
       # generated tables, 4 each, full disturbance) the median error against the friction
-      # the strikes met went from 0.048, 0.045, 0.038 after 1, 2, 3 pokes (no floor) to
-      # 0.049, 0.040, 0.034; on the generated tables alone after 2 pokes 0.065 -> 0.044.
-      outlier_sigmas: 3.0
+      # the strikes met after 1, 2, 3 pokes: 0.048, 0.045, 0.038 without a floor; 0.044,
+      # 0.042, 0.036 at 5. A lower floor dilutes a strong poke: at 3 (0.049, 0.040, 0.034 on
+      # those goals) an S1 box 12 % slipperier and 30 % heavier, seen 7 cm past its first
+      # poke's plan, was estimated at 0.195 instead of 0.165 and overshot the goal.
+      outlier_sigmas: 5.0

@@ -50,7 +50,7 @@ class EstimatorSettings:
     yaw_sigma_rad: float = setting(
         0.08, 'spread (rad) of an observed resting yaw around the simulated one', 0.001, 3.2)
     outlier_sigmas: float = setting(
-        3.0, 'no candidate explains a poke worse than one this many spreads off', 1.0, 100.0)
+        5.0, 'no candidate explains a poke worse than one this many spreads off', 1.0, 100.0)
 
     def __post_init__(self) -> None:
         check_settings(self)
