@@ -140,9 +140,9 @@ def test_a_check_simulates_only_the_samples_its_verdict_needs(rollouts, poke):
         counting = CountingRollouts(rollouts)
         return OutcomeCheck(counting, goal, samples, [], 1.0, base, reach,
                             bracket=bracket), counting
-    # Every sample must pass (robust_fraction 1). The reach's edge 3 cm past the nominal landing, which every sample stays short of (the
-    # slipperiest by 1 cm): with the bracket, the two extremes decide; without it, all 16
-    # samples are simulated to pass.
+    # Every sample must pass (robust_fraction 1). The reach's edge 3 cm past the nominal
+    # landing, which every sample stays short of (the slipperiest by 1 cm): with the
+    # bracket, the two extremes decide; without it, all 16 samples are simulated to pass.
     for bracket, simulated in ((True, 2), (False, len(samples))):
         reach_check, counting = check(far_goal, landed + 0.03, bracket)
         assert reach_check.keeps_within_reach(start, action, landing, first=True)

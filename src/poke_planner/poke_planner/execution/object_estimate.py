@@ -12,7 +12,8 @@ one, but is never ruled out for good by it. The poke is re-simulated as it was e
 object followed through any contact with an obstacle to rest (`Propagator.replay`); a
 candidate under which the arm hits something or the object is lost explains an object seen
 at rest on the table no better than the floor. The grid starts from a Gaussian prior around
-nominal, so one poke moves the estimate only as far as it is informative. The posterior's mean and standard deviation are the estimate.
+nominal, so one poke moves the estimate only as far as it is informative. The posterior's
+mean and standard deviation are the estimate.
 
 A slide's length depends on friction much more than on mass (the arm drives the strike at a
 set speed whatever the object weighs): by default only the friction is estimated (one mass
