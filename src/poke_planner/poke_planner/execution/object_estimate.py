@@ -138,8 +138,7 @@ class ObjectEstimator:
         for i, (friction, mass) in enumerate(zip(self._frictions, self._masses)):
             self._propagator.set_object_dynamics(float(friction), float(mass))
             outcome = self._propagator.replay(start, action)
-            if outcome.final_pose is None or outcome.arm_collision or outcome.off_table \
-                    or outcome.tipped:
+            if outcome.fault is not None:  # infeasible, the arm hit something, object lost
                 continue
             informative = True
             end = outcome.final_pose

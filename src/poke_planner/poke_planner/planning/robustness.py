@@ -174,8 +174,10 @@ class OutcomeCheck:
         while accepted < needed and rejected <= considered - needed:
             ends = self._sampled(start, action, first, accepted + rejected + 1)
             for end in ends[accepted + rejected:considered]:
-                accepted, rejected = (accepted + 1, rejected) if accepts(end) else \
-                    (accepted, rejected + 1)
+                if accepts(end):
+                    accepted += 1
+                else:
+                    rejected += 1
         return accepted >= needed
 
     def _sampled(self, start: PlanarPose, action: Action, first: bool,
