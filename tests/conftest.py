@@ -85,12 +85,11 @@ def start_test_stack(log_dir: Path, scenario: str = 's1', sim: dict[str, Any] | 
 
 
 @pytest.fixture(scope='session', autouse=True)
-def ros_environment(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
-    """Localhost discovery for the client (read by the rmw when a context starts) and a
-    informed PokeRRT cache inside the test run, set before any stack or context exists."""
+def ros_environment() -> Iterator[None]:
+    """Localhost discovery for the client (read by the rmw when a context starts), set before
+    any stack or context exists."""
     patch = pytest.MonkeyPatch()
     patch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    patch.setenv('POKERRT_CACHE_DIR', str(tmp_path_factory.mktemp('pokerrt-cache')))
     yield
     patch.undo()
 

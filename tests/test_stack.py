@@ -77,6 +77,70 @@ def run_scenario_goal(harness, timeout: float = RUN_TIMEOUT_S) -> Status:
     return harness.wait_for_terminal_status(timeout)
 
 
+# --- stacks of their own ------------------------------------------------------------------
+# Before the shared stack's tests: pytest starts the module's `stack` at its first test and
+# stops it after the last, and an idle stack's topics cost a core's third per node.
+
+def test_the_object_reaches_the_goal_through_the_tunnel_in_s5(start_stack):
+    """Planner seed 0: its first plan takes seconds on two cores (measured 2.6 s; seeds 3 and
+    6 time out at 30 s), and the replans the tunnel poke causes are bounded by the budget."""
+    harness = start_stack(scenario='s5', planner={'time_budget_s': 120.0, 'seed': 0})
+    status = run_scenario_goal(harness, timeout=240.0)
+    assert_succeeded(harness, status, harness.scenario.goal.tolerance)
+
+
+def test_a_disturbed_run_replans_and_still_succeeds(start_stack):
+    """Friction and mass the planner does not know (seed 4: friction 0.265 instead of 0.3,
+    mass 0.113 kg instead of 0.087 kg) push the object off its plan. Tracking noise is off,
+    so the run, and its replan, is the same every time."""
+    harness = start_stack(sim={
+        'disturbance.enabled': True, 'disturbance.seed': 4, 'disturbance.friction_sigma': 0.3,
+        'disturbance.mass_sigma': 0.3, 'disturbance.pose_noise_m': 0.0,
+        'disturbance.pose_noise_rad': 0.0})
+    status = run_scenario_goal(harness)
+    assert_succeeded(harness, status, harness.scenario.goal.tolerance)
+    assert int_value(status, 'replans') >= 1
+    assert harness.wait_for_state(ExecutorState.REPLANNING, 0.0)
+
+
+def test_the_executor_learns_a_slipperier_object_within_two_pokes(start_stack):
+    """The sim bridge's object slides on 25 % less friction than the scenario says (no tracker
+    noise): the executor's estimate, in its status from the goal's start, gets close to the
+    real friction in two pokes, the goal is reached, and every DONE strike status reports the
+    friction it was simulated with."""
+    harness = start_stack(sim={'disturbance.friction_scale': 0.75})
+    status = run_scenario_goal(harness)
+    assert_succeeded(harness, status, harness.scenario.goal.tolerance)
+    nominal = harness.scenario.object.friction
+    real = 0.75 * nominal
+    estimates = {int_value(s, 'pokes_executed'): float_value(s, 'friction_estimate')
+                 for s in harness.statuses[harness.goal_mark:]}
+    assert estimates[0] == pytest.approx(nominal, rel=0.01)
+    assert abs(estimates[1] - real) < abs(nominal - real), estimates
+    assert abs(estimates[2] / real - 1.0) <= 0.1, estimates
+    assert float_value(status, 'friction_estimate_std') < 0.1 * nominal
+    # The simulated arm says what friction its strikes met: the truth a benchmark judges by.
+    met = [float_value(s, 'sim_friction') for s in harness.strike_statuses
+           if s.message == StrikeState.DONE.value]
+    assert met and all(f == pytest.approx(real) for f in met)
+
+
+def test_an_object_beyond_reach_fails_at_once_saying_where_it_is(start_stack, tmp_path):
+    scenario = yaml.safe_load((SRC / 'poke_interfaces_py/config/s1.yaml').read_text())
+    scenario['object']['start'] = [1.25, 0.30, 0.0]
+    path = tmp_path / 'beyond_reach.yaml'
+    path.write_text(yaml.safe_dump(scenario))
+    harness = start_stack(scenario=str(path))
+    harness.publish_scenario_goal()
+    status = harness.wait_for_terminal_status(PLANNING_TIMEOUT_S)
+    assert status.message == ExecutorState.FAILED.value
+    reason = status.values['reason']
+    assert "out of robot 1's reach" in reason and '(1.250, 0.300' in reason, reason
+    assert status.values['failure'] == FailureCause.OUT_OF_REACH.value
+    assert int_value(status, 'pokes_executed') == 0 and int_value(status, 'replans') == 0
+    assert float_value(status, 'planning_time_s') < 5.0
+
+
 # --- the s1 stack shared by the tests below -----------------------------------------------
 
 def test_the_object_reaches_the_goal_in_s1(stack):
@@ -98,19 +162,23 @@ def test_the_object_reaches_the_goal_in_s1(stack):
     assert (planner.message, planner.values['last_result']) == (PLANNER_IDLE, 'SUCCESS')
 
 
-@pytest.mark.parametrize('goal, expected', [
+BAD_GOALS = [
     ({'x': math.nan, 'y': 0.1}, 'invalid goal: position contains NaN or inf'),
     ({'x': 0.8, 'y': math.inf}, 'invalid goal: position contains NaN or inf'),
     ({'x': 0.8, 'y': 0.1, 'frame': 'map'}, "invalid goal: frame_id 'map' is not 'world'"),
     ({'x': 0.8, 'y': 0.1, 'orientation': Quaternion(w=2.0)}, 'not normalised'),
     ({'x': 2.0, 'y': 0.0}, 'off the table'),
-], ids=['nan', 'inf', 'frame', 'quaternion', 'off-table'])
-def test_a_bad_goal_fails_with_a_reason_and_the_next_goal_succeeds(stack, goal, expected):
+]
+
+
+def test_bad_goals_fail_with_their_reasons_and_the_next_goal_succeeds(stack):
+    """Five bad goals in a row, each FAILED with what is wrong with it; then a good one."""
     stack.reset_sim()
-    stack.publish_goal(**goal)
-    status = stack.wait_for_terminal_status(PLANNING_TIMEOUT_S)
-    assert status.message == ExecutorState.FAILED.value
-    assert expected in status.values['reason']
+    for goal, expected in BAD_GOALS:
+        stack.publish_goal(**goal)
+        status = stack.wait_for_terminal_status(PLANNING_TIMEOUT_S)
+        assert status.message == ExecutorState.FAILED.value, (goal, status.values['reason'])
+        assert expected in status.values['reason'], goal
     assert_succeeded(stack, run_scenario_goal(stack), stack.scenario.goal.tolerance)
 
 
@@ -239,68 +307,6 @@ def test_killing_the_sim_bridge_mid_run_fails_the_goal(stack):
     finally:
         stack.restart('sim_bridge_node')
     assert_succeeded(stack, run_scenario_goal(stack), stack.scenario.goal.tolerance)
-
-
-# --- stacks of their own ------------------------------------------------------------------
-
-def test_the_object_reaches_the_goal_through_the_tunnel_in_s5(start_stack):
-    """Planner seed 0: its first plan takes seconds on two cores (measured 2.6 s; seeds 3 and
-    6 time out at 30 s), and the replans the tunnel poke causes are bounded by the budget."""
-    harness = start_stack(scenario='s5', planner={'time_budget_s': 120.0, 'seed': 0})
-    status = run_scenario_goal(harness, timeout=240.0)
-    assert_succeeded(harness, status, harness.scenario.goal.tolerance)
-
-
-def test_a_disturbed_run_replans_and_still_succeeds(start_stack):
-    """Friction and mass the planner does not know (seed 4: friction 0.265 instead of 0.3,
-    mass 0.113 kg instead of 0.087 kg) push the object off its plan. Tracking noise is off,
-    so the run, and its replan, is the same every time."""
-    harness = start_stack(sim={
-        'disturbance.enabled': True, 'disturbance.seed': 4, 'disturbance.friction_sigma': 0.3,
-        'disturbance.mass_sigma': 0.3, 'disturbance.pose_noise_m': 0.0,
-        'disturbance.pose_noise_rad': 0.0})
-    status = run_scenario_goal(harness)
-    assert_succeeded(harness, status, harness.scenario.goal.tolerance)
-    assert int_value(status, 'replans') >= 1
-    assert harness.wait_for_state(ExecutorState.REPLANNING, 0.0)
-
-
-def test_the_executor_learns_a_slipperier_object_within_two_pokes(start_stack):
-    """The sim bridge's object slides on 25 % less friction than the scenario says (no tracker
-    noise): the executor's estimate, in its status from the goal's start, gets close to the
-    real friction in two pokes, the goal is reached, and every DONE strike status reports the
-    friction it was simulated with."""
-    harness = start_stack(sim={'disturbance.friction_scale': 0.75})
-    status = run_scenario_goal(harness)
-    assert_succeeded(harness, status, harness.scenario.goal.tolerance)
-    nominal = harness.scenario.object.friction
-    real = 0.75 * nominal
-    estimates = {int_value(s, 'pokes_executed'): float_value(s, 'friction_estimate')
-                 for s in harness.statuses[harness.goal_mark:]}
-    assert estimates[0] == pytest.approx(nominal, rel=0.01)
-    assert abs(estimates[1] - real) < abs(nominal - real), estimates
-    assert abs(estimates[2] / real - 1.0) <= 0.1, estimates
-    assert float_value(status, 'friction_estimate_std') < 0.1 * nominal
-    # The simulated arm says what friction its strikes met: the truth a benchmark judges by.
-    met = [float_value(s, 'sim_friction') for s in harness.strike_statuses
-           if s.message == StrikeState.DONE.value]
-    assert met and all(f == pytest.approx(real) for f in met)
-
-
-def test_an_object_beyond_reach_fails_at_once_saying_where_it_is(start_stack, tmp_path):
-    scenario = yaml.safe_load((SRC / 'poke_interfaces_py/config/s1.yaml').read_text())
-    scenario['object']['start'] = [1.25, 0.30, 0.0]
-    path = tmp_path / 'beyond_reach.yaml'
-    path.write_text(yaml.safe_dump(scenario))
-    harness = start_stack(scenario=str(path))
-    harness.publish_scenario_goal()
-    status = harness.wait_for_terminal_status(PLANNING_TIMEOUT_S)
-    assert status.message == ExecutorState.FAILED.value
-    reason = status.values['reason']
-    assert "out of robot 1's reach" in reason and '(1.250, 0.300' in reason, reason
-    assert status.values['failure'] == FailureCause.OUT_OF_REACH.value
-    assert int_value(status, 'pokes_executed') == 0 and int_value(status, 'replans') == 0
-    assert float_value(status, 'planning_time_s') < 5.0
 
 
 # --- configuration ------------------------------------------------------------------------

@@ -12,8 +12,11 @@ pytestmark = pytest.mark.unit
 
 
 @pytest.mark.parametrize('planner_name, scenario_name', [
-    *((planner, scenario) for planner in ('pokerrt', 'informed_pokerrt')
-      for scenario in ('s1', 's3', 's5', 's6')),
+    # PokeRRT's S6 plan (11 pokes, towards the edge of the reach) takes it 25-120 s on two
+    # cores depending on the machine, past any test budget on a slow one; the planner
+    # benchmark measures it. Its search is the one it runs in S1-S5.
+    *(('pokerrt', scenario) for scenario in ('s1', 's3', 's5')),
+    *(('informed_pokerrt', scenario) for scenario in ('s1', 's3', 's5', 's6')),
     ('pokerrt_star', 's1'), ('pokerrt_star', 's3'),  # PokeRRT's search, reconnected
 ])
 def test_seeded_plan_reaches_the_goal_when_replayed(scenario_name, planner_name):

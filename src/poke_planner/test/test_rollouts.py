@@ -82,8 +82,7 @@ def grid_speed(grid, scenario, action):
                                 grid.direction_bin(action.direction_yaw)))
 
 
-def test_hand_clearance_never_refuses_a_strike_the_simulator_allows(tmp_path, monkeypatch):
-    monkeypatch.setenv('POKERRT_CACHE_DIR', str(tmp_path))
+def test_hand_clearance_never_refuses_a_strike_the_simulator_allows():
     s5 = load_scenario('s5')
     hand = HandClearance(s5.static_boxes(), 0.03)
     speed_map = load_or_compute_speed_map(s5, PlannerSettings(), SimPropagator)
