@@ -110,10 +110,10 @@ def test_object_pose_streams_at_30_hz_in_world_at_the_start(at_start):
         assert validate_pose_stamped(msg).distance_to(START) < 1e-6
 
 
-def test_joint_states_name_the_seven_panda_joints(bridge):
-    bridge.joint_states.clear()
-    assert bridge.spin_until(lambda: bool(bridge.joint_states))
-    msg = bridge.joint_states[-1]
+def test_joint_states_name_the_seven_panda_joints(bridge, listen):
+    joints = listen(JointState, JOINT_STATES_TOPIC)
+    assert bridge.spin_until(lambda: bool(joints))
+    msg = joints[-1][1]
     assert list(msg.name) == [f'panda_joint{i}' for i in range(1, 8)]
     assert len(msg.position) == len(msg.velocity) == 7
 

@@ -3,8 +3,9 @@
 `make demo`, `make bench-stack` and every node-level test talk to the stack through a
 `StackClient`. It lives in a private rclpy Context without rclpy's signal handlers (so Ctrl-C
 and SIGTERM stay with the calling program), in the stack's DDS domain, and:
-- records what the stack says: executor, planner and strike statuses, object poses, joint
-  states, plans (path and poke sequence) and planning graphs;
+- records what the stack says: executor, planner and strike statuses, object poses, plans
+  (path and poke sequence) and planning graphs (not the joint states: at the pose rate they
+  cost a client a tenth of a core, and nothing of a run's outcome is in them);
 - acts as a user: goals, cancel, reset, plan requests; and stands in for a node the stack
   does not run (object poses without a sim bridge, strikes without an executor);
 - waits only by spinning on a condition with a deadline: `spin_until` says whether the
@@ -31,7 +32,6 @@ from rclpy.client import Client
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
-from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
@@ -43,7 +43,6 @@ from poke_interfaces_py.conversions import (
 from poke_interfaces_py.domain import ExecutorState, PlanarPose, PokeAction, Status, StrikeState
 from poke_interfaces_py.names import (
     DIAGNOSTICS_TOPIC, EXECUTOR_CANCEL_SERVICE, EXECUTOR_STATUS_TOPIC, GOAL_TOPIC,
-    JOINT_STATES_TOPIC,
     OBJECT_POSE_TOPIC, PLAN_POKE_SERVICE, PLANNER_GRAPH_TOPIC, PLANNER_PATH_TOPIC,
     PLANNER_POKE_SEQUENCE_TOPIC, PLANNER_STATUS_TOPIC, SIM_RESET_SERVICE, STRIKE_STATUS_TOPIC,
     STRIKE_TOPIC, WORLD_FRAME,
@@ -62,7 +61,7 @@ DELIVERY_POSES = 10
 """Object poses (50 Hz) that must arrive after a message before another subscriber of the
 same stack, such as the recorder, is taken to have that message too."""
 MEMORY = 2000
-"""Streamed messages kept per topic (poses, joint states, plans, graphs); older ones are
+"""Streamed messages kept per topic (poses, plans, graphs); older ones are
 dropped in halves, so a long benchmark's client does not grow without bound."""
 LOG_TAIL_LINES = 40
 
@@ -109,7 +108,6 @@ class StackClient:
         self.poses: list[tuple[float, PoseStamped]] = []  # (receipt time, message)
         self.pose: PlanarPose | None = None
         self.pose_count = 0
-        self.joint_states: list[JointState] = []
         self.paths: list[PathMsg] = []
         self.sequences: list[MultiDOFJointTrajectory] = []
         self.graphs: list[MarkerArray] = []
@@ -137,8 +135,6 @@ class StackClient:
             STRIKE_STATUS_TOPIC: self._subscribe(DiagnosticStatus, STRIKE_STATUS_TOPIC,
                                                  _decoding_into(self.strike_statuses)),
             OBJECT_POSE_TOPIC: self._subscribe(PoseStamped, OBJECT_POSE_TOPIC, self._on_pose),
-            JOINT_STATES_TOPIC: self._subscribe(JointState, JOINT_STATES_TOPIC,
-                                                _keeping(self.joint_states)),
             PLANNER_PATH_TOPIC: self._subscribe(PathMsg, PLANNER_PATH_TOPIC, _keeping(self.paths)),
             PLANNER_POKE_SEQUENCE_TOPIC: self._subscribe(
                 MultiDOFJointTrajectory, PLANNER_POKE_SEQUENCE_TOPIC, _keeping(self.sequences)),
