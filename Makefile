@@ -69,11 +69,12 @@ bench-planner: build $(OMPL_STAMP)
 # given), or on the Dask scheduler at SCHEDULER (tcp://host:8786) if given. A rerun resumes
 # from bench_results/table.csv; the figures go to docs/benchmarks.
 # PLANNERS: every planner and baseline of Table I (the benchmark's default) unless given.
+# SETTINGS="NAME=VALUE ...": planner settings or executor loop values for the whole sweep.
 WORKERS ?= 2
 bench-table: build $(OMPL_STAMP)
 	$(RUN) python -m poke_planner.tools.table_benchmark --trials $(TRIALS) --scenarios $(SCENARIOS) \
 		$(if $(filter file,$(origin PLANNERS)),,--planners $(PLANNERS)) --workers $(WORKERS) \
-		$(if $(SCHEDULER),--scheduler $(SCHEDULER))
+		$(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(foreach s,$(SETTINGS),--setting $(s))
 
 # One plan on 1 and on 2 rollout workers, seed by seed: SEEDS=5 per scenario unless given.
 SEEDS ?= 5

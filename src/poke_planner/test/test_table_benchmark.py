@@ -17,6 +17,7 @@ from poke_interfaces_py.domain import PickPlaceAction, PlanarPose, PlanResult, P
 from poke_interfaces_py.geometry import face_poke
 from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.scenario_loader import load_scenario
+from poke_interfaces_py.settings import SettingError
 from poke_planner.planning import make_planner
 from poke_planner.planning.low_impulse import LOW_IMPULSE_SPEED_MAX
 from poke_planner.planning.problem import PlanningProblem, PlanningResult
@@ -212,6 +213,21 @@ def test_a_sweep_runs_trial_index_by_trial_index_so_a_part_of_it_fills_every_cel
     assert [(planner, scenario.name, trial) for planner, scenario, trial in order] == [
         ('pokerrt', 's1', 0), ('push', 's1', 0), ('pokerrt', 's3', 0), ('push', 's3', 0),
         ('pokerrt', 's1', 1), ('push', 's1', 1)]
+
+
+def test_settings_override_the_executors_values_as_well_as_the_planners():
+    stack = table_benchmark.loop_config(BUDGET_S, '')
+    nominal = table_benchmark.loop_config(
+        BUDGET_S, 'estimate_object=false;last_poke_margin_m=0;robust_samples=0;max_replans=3')
+    assert stack.estimation is not None and stack.policy.last_poke_margin_m > 0.0
+    assert stack.planner.robust_samples > 0
+    assert nominal.estimation is None and nominal.policy.last_poke_margin_m == 0.0
+    assert nominal.planner.robust_samples == 0 and nominal.policy.max_replans == 3
+    assert nominal.policy.replan_position_m == stack.policy.replan_position_m
+    with pytest.raises(SettingError, match='estimate_object'):
+        table_benchmark.loop_config(BUDGET_S, 'estimate_object=0.5')
+    with pytest.raises(SettingError, match='unknown planner settings: estimate'):
+        table_benchmark.loop_config(BUDGET_S, 'estimate=false')
 
 
 def _trial(planner, scenario, trial, succeeded, task_time_s, pokes):

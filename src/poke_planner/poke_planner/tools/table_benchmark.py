@@ -12,7 +12,10 @@ arm's moves and the slide, at real-time pace). A trial fails if its plans take m
 planning budget (240 s, the paper's) or a strike loses the object (off the table); the CSV
 records the cause. The loop runs as the stack is configured: planner.yaml's settings (with
 rollout_workers 1: the trials use the cores) and executor.yaml's policy and estimator,
-`--setting NAME=VALUE` overriding a planner setting for the whole sweep.
+`--setting NAME=VALUE` overriding a planner setting, or an executor value of
+`EXECUTOR_SETTINGS`, for the whole sweep: `--setting estimate_object=false --setting
+last_poke_margin_m=0 --setting robust_samples=0` is the nominal closed loop of the stack
+benchmark, without ROS.
 `random:COUNT[:SEED]` stands for generated scenarios (`tools.random_scenarios`, tables
 nobody tuned for; written beside the CSV), `--random-trials` trials each (1 unless given),
 pooled in one column of the tables, "generated (COUNT)".
@@ -41,7 +44,7 @@ from tqdm import tqdm
 
 from poke_interfaces_py.scenario import Scenario
 from poke_interfaces_py.scenario_loader import ScenarioError, load_scenario
-from poke_interfaces_py.settings import SettingError, setting_specs
+from poke_interfaces_py.settings import SettingError, SettingSpec, setting_specs
 from poke_planner.execution.object_estimate import EstimatorSettings
 from poke_planner.execution.policy import ExecutionPolicy
 from poke_planner.planning import planner_names
@@ -73,14 +76,30 @@ def estimator_settings(values: dict[str, object]) -> EstimatorSettings:
                                 if spec.name in values})
 
 
+EXECUTOR_SETTINGS = ('replan_position_m', 'replan_yaw_deg', 'max_replans', 'last_poke_margin_m',
+                     'estimate_object', 'model_step')
+"""executor.yaml's values the loop uses, which `--setting` may override like a planner's:
+`estimate_object=false;last_poke_margin_m=0;robust_samples=0` is the stack benchmark's
+`nominal` configuration."""
+
+
 def loop_config(budget_s: float, overrides: str) -> LoopConfig:
     """The closed loop as the stack is configured (planner.yaml, executor.yaml), one rollout
-    worker per planner, the planning budget and the 'name=value;...' planner overrides."""
+    worker per planner, the planning budget and the 'name=value;...' overrides (YAML values)
+    of planner settings and of `EXECUTOR_SETTINGS`."""
     planner = node_parameters(PLANNER, 'planner')
     executor = node_parameters(EXECUTOR, 'executor')
+    planner_overrides = []
+    for item in filter(None, overrides.split(';')):
+        name, _, text = item.partition('=')
+        if name in EXECUTOR_SETTINGS:
+            executor[name] = SettingSpec(name, executor[name], '').check(yaml.safe_load(text))
+        else:
+            planner_overrides.append(item)
     names = {spec.name for spec in setting_specs(PlannerSettings)}
     defaults = {name: value for name, value in planner.items() if name in names}
-    settings = planner_settings(budget_s, overrides, {**defaults, 'rollout_workers': 1})
+    settings = planner_settings(budget_s, ';'.join(planner_overrides),
+                                {**defaults, 'rollout_workers': 1})
     policy = ExecutionPolicy(float(executor['replan_position_m']),
                              math.radians(float(executor['replan_yaw_deg'])),
                              int(executor['max_replans']),
@@ -158,7 +177,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--budget', type=float, default=PAPER_PLANNING_BUDGET_S,
                         help='planning budget of one trial (s), all its plans together')
     parser.add_argument('--setting', action='append', default=[], metavar='NAME=VALUE',
-                        help='a PlannerSettings value for every planner (repeatable)')
+                        help='a PlannerSettings value for every planner, or one of '
+                             f"executor.yaml's {', '.join(EXECUTOR_SETTINGS)} (repeatable)")
     parser.add_argument('--csv', type=Path, default=Path('bench_results/table.csv'))
     parser.add_argument('--fresh', action='store_true',
                         help='start over instead of resuming from the CSV')
