@@ -15,6 +15,7 @@ import pytest
 
 from poke_interfaces_py.domain import PickPlaceAction, PlanarPose, PlanResult, PokePlan
 from poke_interfaces_py.geometry import face_poke
+from poke_interfaces_py.outcome import Infeasibility, InfeasibleKind, PokeOutcome
 from poke_interfaces_py.scenario import GoalRegion
 from poke_interfaces_py.scenario_loader import load_scenario
 from poke_interfaces_py.settings import SettingError
@@ -30,7 +31,7 @@ from poke_planner.tools.table_trial import (
 from poke_planner.tools.trial_csv import TrialWriter
 from poke_sim_bridge.disturbance import disturbance_settings
 from poke_sim_bridge.propagator import SimPropagator
-from poke_sim_bridge.simulated_run import SimulatedRun
+from poke_sim_bridge.simulated_run import ExecutedStrike, SimulatedRun
 
 pytestmark = pytest.mark.unit
 
@@ -113,6 +114,48 @@ def test_a_trial_whose_strike_sends_the_object_off_the_table_fails_for_that():
                            GoalRegion((0.40, -0.20), 0.05), config, None, 0)
     assert not outcome.succeeded and outcome.failure is TrialFailure.OFF_TABLE
     assert 'left the table' in outcome.reason and outcome.pokes == 0 and outcome.execution_s > 0
+
+
+class DriftThenNoPlanPlanner(OnePokePlanner):
+    """Plans two pokes of 10 cm along -y, then finds no plan from anywhere."""
+
+    def solve(self, problem, termination, seed):
+        if hasattr(self, 'planned'):
+            return PlanningResult(PlanResult.NO_PLAN, 'no plan from here')
+        self.planned, start = True, problem.start
+        poses = tuple(PlanarPose(start.x, start.y - 0.1 * k, start.yaw) for k in range(3))
+        return PlanningResult(PlanResult.SUCCESS, 'two pokes',
+                              PokePlan((self.action, self.action), poses))
+
+
+class DriftThenRefuseRun:
+    """A run whose first strike lands 10 cm off its plan and whose second the arm refuses."""
+
+    def __init__(self, start):
+        self.pose, self.strikes = start, 0
+
+    def observe(self):
+        return self.pose
+
+    def strike(self, action):
+        self.strikes += 1
+        if self.strikes > 1:
+            refusal = Infeasibility(InfeasibleKind.CONTACT_POINT_COLLISION, 'arm collides')
+            return ExecutedStrike(PokeOutcome.infeasible(refusal), None, 0.3)
+        self.pose = PlanarPose(self.pose.x + 0.1, self.pose.y - 0.1, self.pose.yaw)
+        return ExecutedStrike(PokeOutcome(self.pose, sim_time=2.0), self.pose, 0.3)
+
+
+def test_a_resumed_poke_the_arm_refuses_where_nothing_plans_fails_the_trial_for_no_plan():
+    scenario = load_scenario('s1')
+    start = scenario.object.start
+    poke = face_poke(start, scenario.object.size, 1, 0.5, 0.03, scenario.object.half_height)
+    config = dataclasses.replace(table_benchmark.loop_config(BUDGET_S, ''), estimation=None)
+    outcome = run_goal(DriftThenNoPlanPlanner(scenario, poke), DriftThenRefuseRun(start),
+                       GoalRegion((start.x, start.y - 0.2), 0.05), config, None, 0)
+    assert not outcome.succeeded and outcome.failure is TrialFailure.NO_PLAN
+    assert 'refused poke 2' in outcome.reason and 'no plan from here' in outcome.reason
+    assert (outcome.pokes, outcome.plans, outcome.replans) == (1, 2, 1)
 
 
 def pick_and_place_trial(scenario: str) -> TableTrial:

@@ -105,6 +105,15 @@ class _Spent:
         return self.planning + self.estimation + self.execution
 
 
+_GOAL_RUN_FAILURES = {
+    FailureCause.REPLAN_LIMIT: TrialFailure.REPLAN_LIMIT,
+    FailureCause.MISSED_GOAL: TrialFailure.MISSED_GOAL,
+    FailureCause.NO_PLAN: TrialFailure.NO_PLAN,  # a resumed poke refused where nothing plans
+}
+"""The trial's cause of a goal that `GoalRun` ended FAILED of itself, not on a plan request
+or a strike fault that the loop has classified already."""
+
+
 def run_goal(planner: Planner, run: SimulatedRun, goal: GoalRegion, config: LoopConfig,
              estimator: ObjectEstimator | None, seed: int) -> LoopOutcome:
     """Take the object of `run` to `goal` as executor_node would; every plan request's seed
@@ -156,10 +165,8 @@ def run_goal(planner: Planner, run: SimulatedRun, goal: GoalRegion, config: Loop
                 state = goal_run.plan_failed(result.reason, cause, spent.now)
                 if state is ExecutorState.FAILED:
                     failure = cause_of_trial
-    if goal_run.failure is FailureCause.REPLAN_LIMIT:
-        failure = TrialFailure.REPLAN_LIMIT
-    elif goal_run.failure is FailureCause.MISSED_GOAL:
-        failure = TrialFailure.MISSED_GOAL
+    if state is ExecutorState.FAILED and failure is None:
+        failure = _GOAL_RUN_FAILURES[goal_run.failure]
     report = goal_run.report(spent.now)
     return LoopOutcome(
         succeeded=state is ExecutorState.SUCCEEDED, failure=failure, reason=report.reason,
