@@ -230,6 +230,22 @@ def test_a_resumed_plan_is_resumed_once():
     assert run.plan_failed('no plan', FailureCause.NO_PLAN, now=5.0) is ExecutorState.FAILED
 
 
+def test_a_resumed_poke_refused_for_its_joint_speeds_goes_however_much_slower_once():
+    """Failing is the alternative (S6's last strikes: 0.6 m/s where 0.9 was planned)."""
+    run = executing()
+    run.poke_done(near(MIDDLE, dx=0.2), now=3.0)
+    run.plan_failed('no plan', FailureCause.NO_PLAN, now=4.0)
+    planned = PLAN.actions[1].speed
+    max_speed = 0.5 * planned  # far below MIN_SLOWED_FRACTION of it
+    assert run.poke_refused('joint velocity limits exceeded', now=4.5, max_speed=max_speed) \
+        is ExecutorState.EXECUTING
+    assert run.next_action().speed == pytest.approx(0.95 * max_speed)
+    # Refused again: nothing moved and nothing plans from here.
+    assert run.poke_refused('joint velocity limits exceeded', now=5.0,
+                            max_speed=0.5 * max_speed) is ExecutorState.FAILED
+    assert run.report(now=5.0).failure == FailureCause.NO_PLAN.value
+
+
 def test_a_refused_poke_replans_from_the_same_pose_until_the_limit():
     run = executing(ExecutionPolicy(max_replans=1))
     assert run.poke_refused('unreachable: striking point is out of reach', now=2.5) \

@@ -22,15 +22,18 @@ be made, is sent again once at that speed less SLOWED_MARGIN if that is at least
 MIN_SLOWED_FRACTION of the planned speed: re-anchored to where the object really rests, a
 planned poke may need a few per cent more joint speed than the limits allow, and a
 slightly slower poke beats a replan (near the reach's edge often a failed one); its
-shorter slide is then checked like any other poke's.
+shorter slide is then checked like any other poke's. A resumed poke (below) is sent at that
+speed however much slower it is: the planner has just found no plan from there, so the
+alternative is failing (S6's last strikes, capped by joint 4 at 0.6 m/s where 0.9 was
+planned).
 
 A replan that finds no plan after the object drifted off the
 plan resumes the plan it left (`plan_failed`): near the edge of the arm's reach, where
 drift is most likely, a new plan is often impossible while the old plan's next poke, sent
 from where the object rests, still gets there; failing is never better. After a poke the
 arm refused, or where no poke can move the object, there is nothing to resume: FAILED; and
-a resumed poke the arm refuses fails the goal at once, since the planner has just found no
-plan from where the object still rests.
+a resumed poke the arm refuses (and cannot be sent slower) fails the goal at once, since the
+planner has just found no plan from where the object still rests.
 
 Book-keeping: `pokes_executed` and `replans` count over the whole goal; the time spent in
 PLANNING and REPLANNING adds up to `planning_time_s` and the time spent EXECUTING to
@@ -177,14 +180,17 @@ class GoalRun:
                      max_speed: float | None = None) -> ExecutorState:
         """The arm cannot carry out `next_action` from where the object really rests (out of
         reach, joint limits): nothing moved, so send it again slower if the driver gave the
-        fastest feasible `max_speed` and that is not much slower (once), else plan again
-        from the same pose."""
+        fastest feasible `max_speed` and that is not much slower (once; any slower for a
+        resumed poke, where the planner found no plan), else plan again from the same pose."""
         self._require(ExecutorState.EXECUTING)
         planned = self.plan.actions[self._next_poke]
+        stuck = self._unplannable is not None and self._unplannable[0] == self.observed
         if max_speed is not None and self._slowed_speed is None \
                 and isinstance(planned, PokeAction):
             slowed = (1.0 - SLOWED_MARGIN) * max_speed
-            if MIN_SLOWED_FRACTION * planned.speed <= slowed < planned.speed:
+            # Where the planner has just found no plan, any slower poke beats failing.
+            enough = slowed > 0.0 if stuck else slowed >= MIN_SLOWED_FRACTION * planned.speed
+            if enough and slowed < planned.speed:
                 self._slowed_speed = slowed
                 return self._enter(ExecutorState.EXECUTING, now,
                                    f'the arm refused poke {self._next_poke + 1}: {reason}: '
@@ -193,7 +199,7 @@ class GoalRun:
         self._slowed_speed = None
         self._resumable = False
         why = f'the arm refused poke {self._next_poke + 1}: {reason}'
-        if self._unplannable is not None and self._unplannable[0] == self.observed:
+        if stuck:
             # Nothing moved since the planner found no plan from here: it would not now.
             return self.finish(ExecutorState.FAILED, f'{why}, and from here, where the plan '
                                f'was resumed, {self._unplannable[1]}', now,
