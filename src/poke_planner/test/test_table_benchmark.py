@@ -119,10 +119,15 @@ def test_a_trial_whose_strike_sends_the_object_off_the_table_fails_for_that():
 class DriftThenNoPlanPlanner(OnePokePlanner):
     """Plans two pokes of 10 cm along -y, then finds no plan from anywhere."""
 
+    def __init__(self, scenario, action):
+        super().__init__(scenario, action)
+        self.requests = 0
+
     def solve(self, problem, termination, seed):
-        if hasattr(self, 'planned'):
+        self.requests += 1
+        if self.requests > 1:
             return PlanningResult(PlanResult.NO_PLAN, 'no plan from here')
-        self.planned, start = True, problem.start
+        start = problem.start
         poses = tuple(PlanarPose(start.x, start.y - 0.1 * k, start.yaw) for k in range(3))
         return PlanningResult(PlanResult.SUCCESS, 'two pokes',
                               PokePlan((self.action, self.action), poses))
