@@ -63,12 +63,16 @@ def test_a_rerun_resumes_from_the_csv(tmp_path, capsys):
 
 
 def test_setting_overrides_follow_the_parameter_rule():
-    settings = planner_benchmark.planner_settings(30, 'dataset_size=150;goal_bias=1')
-    assert (settings.time_budget_s, settings.dataset_size, settings.goal_bias) == (30.0, 150, 1.0)
+    def settings(text):
+        return planner_benchmark.planner_settings(30, planner_benchmark.parse_settings(text))
+
+    overridden = settings('dataset_size=150;goal_bias=1')
+    assert (overridden.time_budget_s, overridden.dataset_size, overridden.goal_bias) == \
+        (30.0, 150, 1.0)
     with pytest.raises(ValueError, match='unknown planner settings: speed'):
-        planner_benchmark.planner_settings(30, 'speed=2')
+        settings('speed=2')
     with pytest.raises(ValueError, match="parameter 'dataset_size' must be an integer"):
-        planner_benchmark.planner_settings(30, 'dataset_size=1.5')
+        settings('dataset_size=1.5')
 
 
 def test_models_are_built_before_the_first_trial_and_timed_apart(tmp_path, monkeypatch, capsys):

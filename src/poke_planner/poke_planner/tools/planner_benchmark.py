@@ -133,14 +133,17 @@ def _name(scenario_path: str) -> str:
     return Path(scenario_path).stem if scenario_path.endswith('.yaml') else scenario_path
 
 
-def planner_settings(budget: float, settings: str,
+def parse_settings(settings: str) -> dict[str, object]:
+    """A sweep's 'name=value;...' overrides (as `--setting` gives them) by name, YAML values."""
+    pairs = (item.partition('=') for item in filter(None, settings.split(';')))
+    return {name: yaml.safe_load(text) for name, _, text in pairs}
+
+
+def planner_settings(budget: float, overrides: dict[str, object],
                      defaults: dict[str, object] | None = None) -> PlannerSettings:
-    """PlannerSettings with the time budget and the 'name=value;...' overrides (YAML values),
-    on top of `defaults` (values by setting name; PlannerSettings' own for the rest)."""
-    values: dict[str, object] = {**(defaults or {}), 'time_budget_s': budget}
-    for item in filter(None, settings.split(';')):
-        name, _, text = item.partition('=')
-        values[name] = yaml.safe_load(text)
+    """PlannerSettings with the time budget and the `overrides` (values by setting name), on
+    top of `defaults` (the same; PlannerSettings' own for the rest)."""
+    values: dict[str, object] = {**(defaults or {}), 'time_budget_s': budget, **overrides}
     specs = {spec.name: spec for spec in setting_specs(PlannerSettings)}
     unknown = sorted(set(values) - set(specs))
     if unknown:
@@ -159,7 +162,7 @@ def _solve(planner_name: str, scenario_path: str, seed: int, budget: float,
             _planners.pop(old).close()
         scenario = load_scenario(scenario_path)
         planner = make_planner(planner_name, scenario, SimPropagator,
-                               planner_settings(budget, settings))
+                               planner_settings(budget, parse_settings(settings)))
         started = time.perf_counter()
         planner.prepare()  # as planner_node does before it offers the service
         models_s = time.perf_counter() - started
@@ -263,7 +266,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     settings = ';'.join(args.setting)
     try:
-        planner_settings(args.budget, settings)
+        planner_settings(args.budget, parse_settings(settings))
     except (SettingError, ValueError) as exc:
         parser.error(str(exc))
     planners = args.planners.split(',')

@@ -52,7 +52,7 @@ from poke_planner.planning.settings import PlannerSettings
 from poke_planner.tools.closed_loop import PAPER_PLANNING_BUDGET_S, LoopConfig
 from poke_planner.tools.launcher import EXECUTOR, PLANNER, params_file
 from poke_planner.tools import random_scenarios
-from poke_planner.tools.planner_benchmark import planner_settings
+from poke_planner.tools.planner_benchmark import parse_settings, planner_settings
 from poke_planner.tools.table_figures import save_figures
 from poke_planner.tools.table_report import (
     Cells, failure_lines, success_table, summarize, table_one, table_two,
@@ -89,17 +89,13 @@ def loop_config(budget_s: float, overrides: str) -> LoopConfig:
     of planner settings and of `EXECUTOR_SETTINGS`."""
     planner = node_parameters(PLANNER, 'planner')
     executor = node_parameters(EXECUTOR, 'executor')
-    planner_overrides = []
-    for item in filter(None, overrides.split(';')):
-        name, _, text = item.partition('=')
-        if name in EXECUTOR_SETTINGS:
-            executor[name] = SettingSpec(name, executor[name], '').check(yaml.safe_load(text))
-        else:
-            planner_overrides.append(item)
+    values = parse_settings(overrides)
+    for name in EXECUTOR_SETTINGS:
+        if name in values:
+            executor[name] = SettingSpec(name, executor[name], '').check(values.pop(name))
     names = {spec.name for spec in setting_specs(PlannerSettings)}
     defaults = {name: value for name, value in planner.items() if name in names}
-    settings = planner_settings(budget_s, ';'.join(planner_overrides),
-                                {**defaults, 'rollout_workers': 1})
+    settings = planner_settings(budget_s, values, {**defaults, 'rollout_workers': 1})
     policy = ExecutionPolicy(float(executor['replan_position_m']),
                              math.radians(float(executor['replan_yaw_deg'])),
                              int(executor['max_replans']),
