@@ -26,7 +26,7 @@ from poke_planner.planning.settings import PlannerSettings
 from poke_planner.tools import table_benchmark, table_report
 from poke_planner.tools.closed_loop import TrialFailure, run_goal
 from poke_planner.tools.table_trial import (
-    WALL_CLOCK_COLUMNS, TableTrial, TrialSpec, run_trial,
+    ESTIMATED_POKES, WALL_CLOCK_COLUMNS, TableTrial, TrialSpec, run_trial,
 )
 from poke_planner.tools.trial_csv import TrialWriter
 from poke_sim_bridge.disturbance import disturbance_settings
@@ -34,6 +34,8 @@ from poke_sim_bridge.propagator import SimPropagator
 from poke_sim_bridge.simulated_run import ExecutedStrike, SimulatedRun
 
 pytestmark = pytest.mark.unit
+
+NAN = float('nan')
 
 BUDGET_S = 30.0
 
@@ -57,6 +59,18 @@ def test_a_closed_loop_trial_of_s1_with_pokerrt_succeeds(s1_twice):
         trial.planning_s + trial.estimation_s + trial.execution_s)
     assert 1.0 * trial.pokes < trial.execution_s < 4.0 * trial.pokes
     assert trial.friction != pytest.approx(0.3) and trial.friction_estimate > 0.0
+    assert 0.0 < trial.initial_planning_s <= trial.planning_s
+
+
+def test_a_trial_keeps_the_estimate_after_each_of_its_first_pokes(s1_twice):
+    trial = s1_twice[0]
+    assert trial.pokes >= ESTIMATED_POKES  # S1's 0.43 m take four pokes or more
+    for k in range(1, ESTIMATED_POKES + 1):
+        estimate, met = trial.friction_after(k)
+        # The pokes met the run's friction times the full model's field, within +-10 %.
+        assert met == pytest.approx(trial.friction, rel=0.1) and met != trial.friction
+        assert estimate == pytest.approx(met, rel=0.15)
+    assert len({trial.friction_after(k)[0] for k in range(1, ESTIMATED_POKES + 1)}) > 1
 
 
 def test_a_closed_loop_trial_of_s1_with_the_push_baseline_succeeds():
@@ -222,7 +236,7 @@ def test_a_rerun_runs_only_the_trials_missing_from_the_csv(tmp_path, capsys):
     path, budget = tmp_path / 'table.csv', 0.05
     done = TableTrial('pokerrt', 's1', 0, 0, 'basic', '', budget, False, 'NO_PLAN_IN_TIME',
                       'written by an earlier run', 0, 0, 1, 1.0, 1.0, 0.0, 0.0, 0.3, 0.3, 0.09,
-                      float('nan'), 0.0)
+                      *[float('nan')] * 8, 0.0)
     with TrialWriter(path, TableTrial) as writer:
         writer.write(done)
     assert table_benchmark.main([
@@ -278,10 +292,12 @@ def test_settings_override_the_executors_values_as_well_as_the_planners():
         table_benchmark.loop_config(BUDGET_S, 'estimate=false')
 
 
-def _trial(planner, scenario, trial, succeeded, task_time_s, pokes):
+def _trial(planner, scenario, trial, succeeded, task_time_s, pokes, first_plan_s=NAN,
+           after=(NAN,) * 3, met=(NAN,) * 3):
     return TableTrial(planner, scenario, trial, 0, 'full', '', 240.0, succeeded,
                       '' if succeeded else 'OFF_TABLE', '', pokes, 0, 1, task_time_s,
-                      task_time_s, 0.0, 0.0, 0.0, 0.3, 0.09, 0.3, 0.0)
+                      task_time_s, 0.0, 0.0, 0.0, 0.3, 0.09, 0.3, first_plan_s, *after, *met,
+                      0.0)
 
 
 def test_table_one_sets_mean_and_stddev_beside_the_papers_and_averages_success():
@@ -297,6 +313,23 @@ def test_table_one_sets_mean_and_stddev_beside_the_papers_and_averages_success()
     assert '| pokerrt | ours | 5.00 (1.41) |' in pokes and '| pokerrt | paper | 6.10 |' in pokes
     assert table_report.failure_lines(cells, ['low_impulse_pokerrt'], ['s5']) == [
         '- low_impulse_pokerrt, S5: OFF_TABLE 1']
+
+
+def test_the_report_gives_the_median_first_plan_and_the_estimates_error_after_each_poke():
+    trials = [_trial('pokerrt', 's1', 0, True, 10.0, 4, 1.0, (0.36, 0.33, 0.31), (0.3, 0.3, 0.3)),
+              _trial('pokerrt', 's1', 1, False, 20.0, 2, 3.0, (0.24, 0.28, NAN),
+                     (0.3, 0.25, NAN)),
+              _trial('pokerrt', 's1', 2, True, 10.0, 0, 2.5)]
+    cells = table_report.summarize(trials)
+    assert table_report.initial_planning_table(cells, ['pokerrt'], ['s1', 's2']).splitlines()[-1] \
+        == '| pokerrt | 2.50 | - |'
+    table = table_report.estimation_table(trials, ['pokerrt']).splitlines()
+    # After 1 poke: errors 0.2 and 0.2 (vs the draw and vs the friction met alike); after 2,
+    # 0.1 and 0.067 vs the draw, 0.1 and 0.12 vs what the pokes met; after 3, one trial.
+    assert table[2] == '| pokerrt | 1 | 2 | 0.200 | 0.200 | 0.200 | 0.200 |'
+    assert table[3] == '| pokerrt | 2 | 2 | 0.083 | 0.097 | 0.110 | 0.118 |'
+    assert table[4] == '| pokerrt | 3 | 1 | 0.033 | 0.033 | 0.033 | 0.033 |'
+    assert table_report.estimation_table(trials[2:], ['pokerrt']) is None  # nothing learnt
 
 
 @pytest.mark.parametrize('name', ['low_impulse_pokerrt', 'low_impulse_pokerrt_star'])

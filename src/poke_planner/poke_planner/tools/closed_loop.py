@@ -90,6 +90,9 @@ class LoopOutcome:
     execution_s: float
     goal_distance_m: float
     friction_estimate: float
+    initial_planning_s: float = float('nan')  # wall time of the first plan request
+    friction_after: tuple[float, ...] = ()  # the estimate after executed poke 1, 2, ...
+    frictions_met: tuple[float, ...] = ()  # the friction the simulator gave poke 1, 2, ...
 
 
 @dataclass
@@ -119,7 +122,9 @@ def run_goal(planner: Planner, run: SimulatedRun, goal: GoalRegion, config: Loop
     """Take the object of `run` to `goal` as executor_node would; every plan request's seed
     comes from a generator seeded with `seed`."""
     seeds = np.random.default_rng(seed)
-    spent, plans = _Spent(), 0
+    spent, plans, first_plan_s = _Spent(), 0, float('nan')
+    friction_after: list[float] = []
+    frictions_met: list[float] = []
     goal_run = GoalRun(goal, config.policy, spent.now)
     if estimator is not None:
         goal_run.estimate = estimator.reset()
@@ -144,6 +149,8 @@ def run_goal(planner: Planner, run: SimulatedRun, goal: GoalRegion, config: Loop
                     began = time.perf_counter()
                     goal_run.estimate = estimator.update(start, action, strike.observed)
                     spent.estimation += time.perf_counter() - began
+                    friction_after.append(goal_run.estimate.friction)
+                    frictions_met.append(strike.friction)
                 state = goal_run.poke_done(strike.observed, spent.now)
         else:
             left = config.planning_budget_s - spent.planning
@@ -157,6 +164,8 @@ def run_goal(planner: Planner, run: SimulatedRun, goal: GoalRegion, config: Loop
             result = _plan(planner, goal_run, estimator, config, left,
                            int(seeds.integers(2**31)))
             spent.planning += time.perf_counter() - began
+            if plans == 0:
+                first_plan_s = spent.planning
             plans += 1
             if result.succeeded:
                 state = goal_run.plan_ready(result.plan, spent.now)
@@ -173,7 +182,9 @@ def run_goal(planner: Planner, run: SimulatedRun, goal: GoalRegion, config: Loop
         pokes=report.pokes_executed, replans=report.replans, plans=plans,
         task_time_s=report.task_time_s, planning_s=spent.planning,
         estimation_s=spent.estimation, execution_s=spent.execution,
-        goal_distance_m=report.goal_distance_m, friction_estimate=report.friction_estimate)
+        goal_distance_m=report.goal_distance_m, friction_estimate=report.friction_estimate,
+        initial_planning_s=first_plan_s, friction_after=tuple(friction_after),
+        frictions_met=tuple(frictions_met))
 
 
 def _plan(planner: Planner, goal_run: GoalRun, estimator: ObjectEstimator | None,

@@ -55,7 +55,8 @@ from poke_planner.tools import random_scenarios
 from poke_planner.tools.planner_benchmark import parse_settings, planner_settings
 from poke_planner.tools.table_figures import save_figures
 from poke_planner.tools.table_report import (
-    Cells, failure_lines, success_table, summarize, table_one, table_two,
+    Cells, estimation_table, failure_lines, initial_planning_table, success_table, summarize,
+    table_one, table_two,
 )
 from poke_planner.tools.table_trial import (
     TableTrial, TrialSpec, error_row, run_trial, spec_key,
@@ -222,7 +223,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             interrupted = True
     shown = list(dict.fromkeys(columns.get(s.name, s.name) for s in scenarios))
     cells = summarize(trials, columns)
-    print(report(cells, planners, shown, args, interrupted))
+    print(report(cells, planners, shown, args, interrupted,
+                 estimation_table(trials, planners)))
     if args.figures and trials:
         figures = save_figures(cells, planners, shown, Path(args.figures), _subtitle(args))
         print(f"\nFigures: {', '.join(map(str, figures))}")
@@ -238,9 +240,12 @@ def _subtitle(args: argparse.Namespace) -> str:
 
 
 def report(cells: Cells, planners: list[str], scenarios: list[str],
-           args: argparse.Namespace, interrupted: bool) -> str:
-    """The Markdown the sweep prints: its tables and failures, by planner and column."""
+           args: argparse.Namespace, interrupted: bool, estimation: str | None = None) -> str:
+    """The Markdown the sweep prints: its tables and failures, by planner and column, and
+    the `estimation` table if the loop estimated the object."""
     failures = failure_lines(cells, planners, scenarios) or ['- none']
+    learnt = [] if estimation is None else \
+        ['\nFriction estimate, relative error after executed pokes:\n', estimation]
     extra = f', settings {";".join(args.setting)}' if args.setting else ''
     return '\n'.join([
         f'\n## Table benchmark: {_subtitle(args)}{extra}'
@@ -251,6 +256,8 @@ def report(cells: Cells, planners: list[str], scenarios: list[str],
         '\nTable II: executed pokes, mean (stddev) over the successful trials:\n',
         table_two(cells, planners, scenarios),
         '\nFailures by cause:\n', *failures,
+        '\nFirst plan request, median wall time (s):\n',
+        initial_planning_table(cells, planners, scenarios), *learnt,
         f'\nTask time = planning + replanning wall time + estimation + simulated execution '
         f'(real-time pace). Paper: SPEC §8, 250 trials per cell. CSV: {args.csv}'])
 

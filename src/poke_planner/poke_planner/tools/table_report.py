@@ -7,16 +7,19 @@ paper averages over S1-S6). The paper's numbers are SPEC §8's (`planner_benchma
 """
 from __future__ import annotations
 
+import math
 import statistics
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+import numpy as np
+
 from poke_planner.tools.closed_loop import TrialFailure
 from poke_planner.tools.planner_benchmark import (
     PAPER_POKES, PAPER_SUCCESS, PAPER_TASK_TIME, PAPER_TASK_TIME_STD, paper_number, paper_value,
 )
-from poke_planner.tools.table_trial import TableTrial
+from poke_planner.tools.table_trial import ESTIMATED_POKES, TableTrial
 
 Spread = tuple[float, float]
 """(mean, standard deviation); the deviation is 0 for a single value."""
@@ -31,6 +34,7 @@ class Cell:
     task_time: Spread | None  # over the successes; None without any
     pokes: Spread | None
     failures: Counter[TrialFailure]
+    initial_planning: float | None = None  # median wall time (s) of the first plan request
 
     @property
     def success_rate(self) -> float:
@@ -59,9 +63,11 @@ def summarize(trials: Sequence[TableTrial], columns: Mapping[str, str] | None = 
     cells = {}
     for key, group in groups.items():
         good = [t for t in group if t.succeeded]
+        first = [t.initial_planning_s for t in group if math.isfinite(t.initial_planning_s)]
         cells[key] = Cell(len(group), len(good), spread([t.task_time_s for t in good]),
                           spread([t.pokes for t in good]),
-                          Counter(t.failure_cause for t in group if not t.succeeded))
+                          Counter(t.failure_cause for t in group if not t.succeeded),
+                          statistics.median(first) if first else None)
     return cells
 
 
@@ -129,6 +135,43 @@ def table_two(cells: Cells, planners: Sequence[str], scenarios: Sequence[str]) -
         paper = ' | '.join(paper_value(PAPER_POKES, planner, s) for s in scenarios)
         lines.append(f'| {planner} | paper | {paper} |')
     return '\n'.join(lines)
+
+
+def initial_planning_table(cells: Cells, planners: Sequence[str],
+                           scenarios: Sequence[str]) -> str:
+    """Median wall time (s) of each trial's first plan request (the planner benchmark's
+    quantity, here for the object as the executor first models it), per planner and scenario."""
+    lines = ['| planner | ' + ' | '.join(label(s) for s in scenarios) + ' |',
+             '|---|' + '---|' * len(scenarios)]
+    for planner in planners:
+        row = ['-' if (c := cells.get((planner, s))) is None or c.initial_planning is None
+               else f'{c.initial_planning:.2f}' for s in scenarios]
+        lines.append(f'| {planner} | ' + ' | '.join(row) + ' |')
+    return '\n'.join(lines)
+
+
+def estimation_table(trials: Sequence[TableTrial], planners: Sequence[str]) -> str | None:
+    """Median and p90 relative error of the friction estimate after 1..ESTIMATED_POKES
+    executed pokes, per planner over every trial that got that far, against the run's drawn
+    friction and against the mean friction those pokes met (the draw times the friction
+    field); None if no trial estimated."""
+    lines = ['| planner | after pokes | trials | median error vs run draw | p90 | '
+             'median error vs friction met | p90 |', '|---|---|---|---|---|---|---|']
+    for planner in planners:
+        for k in range(1, ESTIMATED_POKES + 1):
+            pairs = [(t.friction, *t.friction_after(k)) for t in trials
+                     if t.planner == planner and math.isfinite(t.friction_after(k)[0])]
+            if pairs:
+                drawn = [abs(estimate / draw - 1.0) for draw, estimate, _ in pairs]
+                met = [abs(estimate / mean - 1.0) for _, estimate, mean in pairs]
+                lines.append(f'| {planner} | {k} | {len(pairs)} | {_errors(drawn)} | '
+                             f'{_errors(met)} |')
+    return '\n'.join(lines) if len(lines) > 2 else None
+
+
+def _errors(values: Sequence[float]) -> str:
+    """'median | p90' of relative errors."""
+    return f'{statistics.median(values):.3f} | {float(np.percentile(values, 90)):.3f}'
 
 
 def failure_lines(cells: Cells, planners: Sequence[str], scenarios: Sequence[str]) -> list[str]:

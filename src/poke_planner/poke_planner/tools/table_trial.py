@@ -15,6 +15,7 @@ several threads runs its trials one after the other.
 """
 from __future__ import annotations
 
+import math
 import sys
 import threading
 import time
@@ -74,7 +75,21 @@ class TableTrial:
     friction: float  # the run's drawn object friction (before the friction field)
     mass: float
     friction_estimate: float
+    initial_planning_s: float  # the first plan request's wall time (NaN: none was made)
+    # The friction estimate after executed poke k, and the mean friction the simulator gave
+    # pokes 1..k (the draw times the friction field where the object rested: what one
+    # friction can explain); NaN where the trial did not get that far or did not estimate.
+    friction_after_1: float
+    friction_after_2: float
+    friction_after_3: float
+    friction_met_1: float
+    friction_met_2: float
+    friction_met_3: float
     models_s: float  # the planner's models built before this trial (0: built for an earlier one)
+
+    def friction_after(self, pokes: int) -> tuple[float, float]:
+        """(estimate, mean friction met) after `pokes` executed pokes (1 to ESTIMATED_POKES)."""
+        return getattr(self, f'friction_after_{pokes}'), getattr(self, f'friction_met_{pokes}')
 
     @property
     def key(self) -> tuple[str, str, int, int, str, str, float]:
@@ -86,7 +101,11 @@ class TableTrial:
         return TrialFailure(self.failure) if self.failure else None
 
 
-WALL_CLOCK_COLUMNS = ('task_time_s', 'planning_s', 'estimation_s', 'models_s')
+ESTIMATED_POKES = 3
+"""Pokes after which a row keeps the friction estimate (`friction_after_1` ...)."""
+
+WALL_CLOCK_COLUMNS = ('task_time_s', 'planning_s', 'estimation_s', 'initial_planning_s',
+                      'models_s')
 """The columns that depend on the machine and its load; the others follow from the seeds."""
 
 
@@ -177,6 +196,10 @@ def _row(spec: TrialSpec, outcome: LoopOutcome, friction: float, mass: float,
          models_s: float) -> TableTrial:
     columns = asdict(outcome)
     columns['failure'] = '' if outcome.failure is None else outcome.failure.value
+    estimates, met = columns.pop('friction_after'), columns.pop('frictions_met')
+    for k in range(1, ESTIMATED_POKES + 1):
+        columns[f'friction_after_{k}'] = estimates[k - 1] if len(estimates) >= k else math.nan
+        columns[f'friction_met_{k}'] = float(np.mean(met[:k])) if len(met) >= k else math.nan
     return TableTrial(planner=spec.planner, scenario=spec.scenario.name, trial=spec.trial,
                       seed=spec.seed, disturbance=spec.disturbance, settings=spec.settings,
                       budget_s=spec.config.planning_budget_s, friction=friction, mass=mass,
