@@ -77,6 +77,9 @@ def test_a_landing_at_the_edge_of_the_goal_region_is_not_robust_one_in_its_middl
     assert edge.success(start, action, first=True) < 0.9
     assert not edge.reaches_goal(start, action, landing, first=True)
     assert edge.checked_pokes == 1
+    # Kept for the nominal fallback: it lands in the region nominally.
+    assert edge.nominal_landings == {(start, action): landing}
+    assert middle.nominal_landings == {}
     # The same poke after others: no samples of the learnt spread given, so nominal.
     assert edge.reaches_goal(start, action, landing, first=False)
     assert math.isnan(edge.success(start, action, first=False)) and edge.checked_pokes == 1
@@ -225,6 +228,38 @@ def test_when_no_plan_holds_under_the_samples_the_nominal_plan_is_returned_and_m
     assert result.succeeded, result.reason
     assert result.stats.nominal_fallback
     assert 0.0 <= result.stats.predicted_success <= 1.0  # still judged under the samples
+
+
+class _CountingSearches(PokeRRT):
+    """PokeRRT, counting its searches (`_solve` calls)."""
+
+    searches = 0
+
+    def _solve(self, problem, termination, rng):
+        self.searches += 1
+        return super()._solve(problem, termination, rng)
+
+
+def test_the_nominal_fallback_takes_its_plan_from_the_robust_searchs_tree():
+    # A spread of three times the friction, for the last poke too: none lands in the goal
+    # under every sample (they slide from a tenth to seven times as far as the nominal
+    # object), but the robust search's tree holds pokes that land in it nominally, the
+    # goal margin inside.
+    margin = 0.01
+    planner = _CountingSearches(S1, SimPropagator, PlannerSettings(
+        time_budget_s=60.0, robust_samples=8, robust_time_s=5.0, robust_goal_margin=margin,
+        robust_learnt_spread=3.0))
+    try:
+        planner.set_object_dynamics(NOMINAL.friction, NOMINAL.mass,
+                                    ObjectUncertainty(3.0 * NOMINAL.friction, 0.0))
+        result = planner.solve(PlanningProblem.from_scenario(S1), seed=0)
+    finally:
+        planner.close()
+    assert result.succeeded, result.reason
+    assert result.stats.nominal_fallback and planner.searches == 1
+    assert result.stats.predicted_success < 1.0
+    landing = result.plan.poses[-1]
+    assert math.dist((landing.x, landing.y), S1.goal.position) <= S1.goal.tolerance - margin
 
 
 def test_a_robust_search_out_of_its_time_falls_back_to_the_nominal_plan_within_the_budget():

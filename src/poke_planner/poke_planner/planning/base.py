@@ -117,7 +117,9 @@ class Planner(abc.ABC):
         if result.plan is None and not robust.is_nominal and not result.unmovable \
                 and not termination.out_of_time():
             # No plan holds under the samples (near the edge of the reach, say) or none was
-            # found in robust_time_s: a nominal plan, with its predicted success below
+            # found in robust_time_s, and the robust search's tree held no poke landing in
+            # the goal nominally (`or_nominal_landing`): a nominal plan, with its predicted
+            # success below
             # robust_fraction, is still better than none, since the executor learns the
             # object from its pokes and replans. Its last poke still lands robust_goal_margin
             # inside the goal region, nominally: at the region's edge, as often in S6, a

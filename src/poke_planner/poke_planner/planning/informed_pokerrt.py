@@ -243,8 +243,9 @@ class InformedPokeRRT(PokeRRT):
                          self.settings.refine_time_fraction * (found - searching))
             self.improve(search, found + refine, stop_at_goal=False,
                          good_enough=predicted if math.isfinite(predicted) else 0.0)
-        return self.result(search.tree, search.goal_nodes, problem, termination,
-                           search.stats)
+        return self.result(search.tree, self.or_nominal_landing(
+            search.tree, search.goal_nodes, problem, search.stats), problem, termination,
+            search.stats)
 
     def improve(self, search: _Search, deadline: float, stop_at_goal: bool,
                 good_enough: float = 0.0) -> None:

@@ -10,6 +10,7 @@ simulator would refuse them; in calibration it never refused a feasible strike).
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -47,7 +48,28 @@ class PokeRRT(Planner):
         tree = PokeTree(problem.start, self.settings.yaw_weight)
         stats = PlanningStats()
         goal_nodes = self.grow(tree, problem, termination, rng, stats, stop_at_goal=True)
-        return self.result(tree, goal_nodes, problem, termination, stats)
+        return self.result(tree, self.or_nominal_landing(tree, goal_nodes, problem, stats),
+                           problem, termination, stats)
+
+    def or_nominal_landing(self, tree: PokeTree, goal_nodes: list[int],
+                           problem: PlanningProblem, stats: PlanningStats) -> list[int]:
+        """`goal_nodes`; if there are none, the best poke the robustness checks turned down
+        that lands in the goal region nominally (fewest pokes, then closest to the goal's
+        centre), added to the tree as the plan's last: the nominal fallback's plan from the
+        tree the robust search grew, instead of a second search (`stats.nominal_fallback`)."""
+        landings = self.outcome_check.nominal_landings
+        if goal_nodes or not landings:
+            return goal_nodes
+        nodes = {node.pose: i for i, node in enumerate(tree.nodes)}
+        centre = problem.goal.position
+        ranked = sorted((tree.nodes[nodes[start]].pokes, math.dist(pose.position(), centre),
+                         nodes[start], action, pose)
+                        for (start, action), pose in landings.items() if start in nodes)
+        if not ranked:
+            return goal_nodes
+        *_, parent, action, pose = ranked[0]
+        stats.nominal_fallback = True
+        return [tree.add(pose, parent, action)]
 
     def grow(self, tree: PokeTree, problem: PlanningProblem, termination: Termination,
              rng: np.random.Generator, stats: PlanningStats, stop_at_goal: bool) -> list[int]:

@@ -20,6 +20,11 @@ numbers, so two pokes are compared under the same objects):
   done (S6's failure mode, and S1's and S2's, whose goals lie at the edge of the reach).
 With K = 0 (or no spread) every check is the nominal one and costs nothing.
 
+A check keeps the pokes it turned down that land `goal_margin` inside the goal region
+nominally (`nominal_landings`): when the robust search ends without a plan, the planner's
+nominal fallback takes the best of them from the tree it grew, instead of searching again
+from scratch for the nominal object.
+
 A check simulates the samples a batch at a time (one per rollout worker), the lowest and the
 highest friction first, and stops once its verdict cannot change: at robust_fraction 0.9 of
 8, a single sample that misses decides it. Most goal checks fail (308 of 344 measured on S1
@@ -124,6 +129,9 @@ class OutcomeCheck:
         self._outcomes: dict[tuple[PlanarPose, Action, bool],
                              list[PlanarPose | None]] = {}
         self.checked_pokes = 0
+        # (start, action) -> resting pose of each poke turned down that lands nominally in
+        # the goal region, goal_margin inside it (a valid pose: `usable` checks that first).
+        self.nominal_landings: dict[tuple[PlanarPose, Action], PlanarPose] = {}
 
     @property
     def is_nominal(self) -> bool:
@@ -136,9 +144,9 @@ class OutcomeCheck:
         nominally resting at `pose`, counts as reaching the goal region."""
         if not self._nominal_target.contains(pose):
             return False
-        return not self._samples[not first] or \
-            self._holds(start, action, first, lambda end: end is not None
-                        and self._target.contains(end), bracket=False)
+        return not self._samples[not first] or self._kept(
+            start, action, pose, self._holds(start, action, first, lambda end: end is not None
+                                             and self._target.contains(end), bracket=False))
 
     def keeps_within_reach(self, start: PlanarPose, action: Action, pose: PlanarPose,
                            first: bool) -> bool:
@@ -147,8 +155,16 @@ class OutcomeCheck:
         the edge of the reach are simulated."""
         if not self._samples[not first] or self._within(pose, self._reach - REACH_MARGIN):
             return True
-        return self._holds(start, action, first, lambda end: end is not None and (
-            self._within(end, self._reach) or self._goal.contains(end)), self._bracket)
+        return self._kept(start, action, pose, self._holds(
+            start, action, first, lambda end: end is not None and (
+                self._within(end, self._reach) or self._goal.contains(end)), self._bracket))
+
+    def _kept(self, start: PlanarPose, action: Action, pose: PlanarPose, holds: bool) -> bool:
+        """`holds`, after keeping a poke turned down in `nominal_landings` if it lands in
+        the goal region nominally."""
+        if not holds and self._target.contains(pose):
+            self.nominal_landings[start, action] = pose
+        return holds
 
     def success(self, start: PlanarPose, action: Action, first: bool) -> float:
         """Fraction of the samples in which the poke ends in the goal region (NaN without
