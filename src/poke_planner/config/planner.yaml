@@ -232,3 +232,9 @@ planner_node:
     # after about 36 s) starts over with this weight for the time left. 0.1: the weight that
     # crossed those dividers. Equal to rewire_yaw_weight: no second search.
     retry_rewire_yaw_weight: 0.1
+    # Share of the strike directions the arm must be able to make (at speed_min or faster,
+    # from the strike speed map) at a distance from robot 1's base for it to count as within
+    # the poking reach: the reach the robustness checks keep the object within (dead ends).
+    # 0.75: 0.795 m for the scenarios' boxes (0.815 m at 0.6, where 69 % of the directions
+    # are feasible; 0.835 m at 0.5).
+    reach_directions: 0.75

@@ -76,9 +76,6 @@ CENTRED = 0.5
 """... and so is one that reaches the goal farther than this many tolerances from its centre:
 S6's stack runs stranded boxes 6-10 cm from the centre of a 6 cm region, beyond reach, after
 last pokes planned to land 2-5 cm from it."""
-REACH_DIRECTIONS = 0.75
-"""Share of strike directions the arm must be able to make for a radius to count as within
-its poking reach (`InformedPokeRRT.poke_reach`)."""
 
 
 @dataclass
@@ -177,12 +174,13 @@ class InformedPokeRRT(PokeRRT):
 
     def poke_reach(self) -> float:
         """From the strike speed map: the farthest striking radius at which at least
-        REACH_DIRECTIONS of the strike directions are feasible, plus d_extend and half the
+        `reach_directions` of the strike directions are feasible, plus d_extend and half the
         object's shorter side (its nearest face). S1's box: 0.72 + 0.03 + 0.045 = 0.795 m,
         against a geometric reach of 0.93 m. Measured on S1's box: 2 of 12 face pokes feasible
         at 0.795 m, none at 0.815 m; stack runs left it at 0.854 and 0.880 m, and failed."""
         speeds = self.speed_map.speeds
-        feasible = (speeds >= self.settings.speed_min).mean(axis=1) >= REACH_DIRECTIONS
+        feasible = (speeds >= self.settings.speed_min).mean(axis=1) >= \
+            self.settings.reach_directions
         if not feasible.any():
             return 0.0
         size = self.scenario.object.size

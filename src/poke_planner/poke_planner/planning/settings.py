@@ -202,6 +202,12 @@ class PlannerSettings:
         'the time left, with this rewire_yaw_weight (equal to rewire_yaw_weight: no second '
         'search)',
         0.0, 10.0)
+    reach_directions: float = setting(
+        0.75,
+        'informed_pokerrt only: share of the strike directions (at speed_min or faster) the arm '
+        'must be able to make at a radius for it to count as within the poking reach, which '
+        'the robustness checks keep the object within (dead ends)',
+        0.05, 1.0)
 
     def __post_init__(self) -> None:
         check_settings(self)
