@@ -101,7 +101,7 @@ class _Search:
     problem: PlanningProblem
     termination: Termination
     tree: PokeTree
-    field: GoalDistanceField
+    goal_distance: GoalDistanceField
     pokes_to_go: PokesToGoMap
     rng: np.random.Generator
     stats: PlanningStats
@@ -374,7 +374,7 @@ class InformedPokeRRT(PokeRRT):
         tree, dataset = search.tree, self.dataset
         poses = tree.poses()
         pokes = tree.poke_counts()
-        left = search.field.distance(poses[:, 0], poses[:, 1])
+        left = search.goal_distance.distance(poses[:, 0], poses[:, 1])
         lower_bound = pokes + np.maximum(1, np.ceil(left / (1.2 * dataset.max_displacement)))
         usable = tree.active[:len(tree)] & (lower_bound < search.best)
         if not usable.any():
@@ -400,14 +400,14 @@ class InformedPokeRRT(PokeRRT):
             limit = self.speed_map.max_speed(striking_x, striking_y, direction)
             usable = (dataset.rows[:, 1] <= (1.0 - settings.speed_margin) * limit) & \
                 ~self.hand_clearance.blocked(striking_x, striking_y, direction) & \
-                search.field.slide_is_clear(pose.x, pose.y, predicted[:, 0] - pose.x,
+                search.goal_distance.slide_is_clear(pose.x, pose.y, predicted[:, 0] - pose.x,
                                             predicted[:, 1] - pose.y)
             goal = search.problem.goal
             in_goal = np.hypot(predicted[:, 0] - goal.position[0],
                                predicted[:, 1] - goal.position[1]) <= goal.tolerance
             after = np.where(in_goal, 0.0, search.pokes_to_go.pokes_to_go(*predicted.T))
             search.proposals[node] = _Proposals(
-                predicted, search.field.distance(predicted[:, 0], predicted[:, 1]), after,
+                predicted, search.goal_distance.distance(predicted[:, 0], predicted[:, 1]), after,
                 usable, np.zeros(len(predicted), dtype=bool))
         return search.proposals[node]
 
