@@ -236,7 +236,7 @@ def test_a_rerun_runs_only_the_trials_missing_from_the_csv(tmp_path, capsys):
     path, budget = tmp_path / 'table.csv', 0.05
     done = TableTrial('pokerrt', 's1', 0, 0, 'basic', '', budget, False, 'NO_PLAN_IN_TIME',
                       'written by an earlier run', 0, 0, 1, 1.0, 1.0, 0.0, 0.0, 0.3, 0.3, 0.09,
-                      *[float('nan')] * 8, 0.0)
+                      *[NAN] * 8, 0.0)
     with TrialWriter(path, TableTrial) as writer:
         writer.write(done)
     assert table_benchmark.main([

@@ -119,11 +119,11 @@ class Planner(abc.ABC):
             # No plan holds under the samples (near the edge of the reach, say) or none was
             # found in robust_time_s, and the robust search's tree held no poke landing in
             # the goal nominally (`or_nominal_landing`): a nominal plan, with its predicted
-            # success below
-            # robust_fraction, is still better than none, since the executor learns the
-            # object from its pokes and replans. Its last poke still lands robust_goal_margin
-            # inside the goal region, nominally: at the region's edge, as often in S6, a
-            # slightly stickier table strands the object just short of it, beyond reach.
+            # success below robust_fraction, is still better than none, since the executor
+            # learns the object from its pokes and replans. Its last poke still lands
+            # robust_goal_margin inside the goal region, nominally: at the region's edge, as
+            # often in S6, a slightly stickier table strands the object just short of it,
+            # beyond reach.
             self.outcome_check = self._outcome_check(problem, ObjectSamples(), fallback=True)
             result = self._solve(problem, termination, np.random.default_rng(seed))
             result.stats.nominal_fallback = True

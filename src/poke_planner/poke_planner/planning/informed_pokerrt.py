@@ -401,14 +401,14 @@ class InformedPokeRRT(PokeRRT):
             usable = (dataset.rows[:, 1] <= (1.0 - settings.speed_margin) * limit) & \
                 ~self.hand_clearance.blocked(striking_x, striking_y, direction) & \
                 search.goal_distance.slide_is_clear(pose.x, pose.y, predicted[:, 0] - pose.x,
-                                            predicted[:, 1] - pose.y)
+                                                    predicted[:, 1] - pose.y)
             goal = search.problem.goal
             in_goal = np.hypot(predicted[:, 0] - goal.position[0],
                                predicted[:, 1] - goal.position[1]) <= goal.tolerance
             after = np.where(in_goal, 0.0, search.pokes_to_go.pokes_to_go(*predicted.T))
             search.proposals[node] = _Proposals(
-                predicted, search.goal_distance.distance(predicted[:, 0], predicted[:, 1]), after,
-                usable, np.zeros(len(predicted), dtype=bool))
+                predicted, search.goal_distance.distance(predicted[:, 0], predicted[:, 1]),
+                after, usable, np.zeros(len(predicted), dtype=bool))
         return search.proposals[node]
 
     def dataset_pokes(self, pose: PlanarPose, rows: np.ndarray) -> list[PokeAction]:
