@@ -62,12 +62,12 @@ class PokeRRT(Planner):
             return goal_nodes
         nodes = {node.pose: i for i, node in enumerate(tree.nodes)}
         centre = problem.goal.position
-        ranked = sorted((tree.nodes[nodes[start]].pokes, math.dist(pose.position(), centre),
-                         nodes[start], action, pose)
-                        for (start, action), pose in landings.items() if start in nodes)
-        if not ranked:
+        candidates = [(nodes[start], action, pose)
+                      for (start, action), pose in landings.items() if start in nodes]
+        if not candidates:
             return goal_nodes
-        *_, parent, action, pose = ranked[0]
+        parent, action, pose = min(candidates, key=lambda c: (
+            tree.nodes[c[0]].pokes, math.dist(c[2].position(), centre)))
         stats.nominal_fallback = True
         return [tree.add(pose, parent, action)]
 
