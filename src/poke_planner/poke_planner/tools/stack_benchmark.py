@@ -51,6 +51,7 @@ from poke_planner.tools.stack_client import StackError
 from poke_planner.tools.stack_session import (
     GoalOutcome, Overrides, interrupt_on_sigterm, run_goal, running_stack,
 )
+from poke_planner.tools.table_report import error_spread
 from poke_sim_bridge.disturbance import (
     DISTURBANCES, DisturbanceSettings, disturbance_settings, run_frictions,
 )
@@ -170,15 +171,8 @@ def estimation_table(trials: list[Trial], pokes: int = 3) -> str:
                    / statistics.mean(t.outcome.strike_frictions[:k]) - 1.0)
                for t in done if len(t.outcome.strike_frictions) >= k]
         if done:
-            lines.append(f'| {k} | {len(done)} | {_spread(drawn)} | {_spread(met)} |')
+            lines.append(f'| {k} | {len(done)} | {error_spread(drawn)} | {error_spread(met)} |')
     return '\n'.join(lines)
-
-
-def _spread(errors: list[float]) -> str:
-    """'median | p90' of relative errors, '- | -' for none."""
-    if not errors:
-        return '- | -'
-    return f'{statistics.median(errors):.3f} | {np.percentile(errors, 90):.3f}'
 
 
 class TrialCsv:

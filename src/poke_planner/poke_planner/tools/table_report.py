@@ -164,14 +164,16 @@ def estimation_table(trials: Sequence[TableTrial], planners: Sequence[str]) -> s
             if pairs:
                 drawn = [abs(estimate / draw - 1.0) for draw, estimate, _ in pairs]
                 met = [abs(estimate / mean - 1.0) for _, estimate, mean in pairs]
-                lines.append(f'| {planner} | {k} | {len(pairs)} | {_errors(drawn)} | '
-                             f'{_errors(met)} |')
+                lines.append(f'| {planner} | {k} | {len(pairs)} | {error_spread(drawn)} | '
+                             f'{error_spread(met)} |')
     return '\n'.join(lines) if len(lines) > 2 else None
 
 
-def _errors(values: Sequence[float]) -> str:
-    """'median | p90' of relative errors."""
-    return f'{statistics.median(values):.3f} | {float(np.percentile(values, 90)):.3f}'
+def error_spread(errors: Sequence[float]) -> str:
+    """'median | p90' of relative errors ('- | -' for none), for Markdown table cells."""
+    if not errors:
+        return '- | -'
+    return f'{statistics.median(errors):.3f} | {float(np.percentile(errors, 90)):.3f}'
 
 
 def failure_lines(cells: Cells, planners: Sequence[str], scenarios: Sequence[str]) -> list[str]:
