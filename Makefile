@@ -88,7 +88,7 @@ demo: build
 # The whole stack under the full disturbance model, TRIALS goals per scenario (5 unless given
 # on the command line or in the environment; the 20 above is bench-planner's default), for
 # the robust closed loop and the nominal one on the same draws. CONFIGURATIONS=robust,nominal
-# and DISTURBANCE=full (or basic) unless given.
+# and DISTURBANCE=full (or basic) unless given. A rerun resumes from bench_results/stack.csv.
 CONFIGURATIONS ?= robust,nominal
 DISTURBANCE ?= full
 bench-stack: TRIALS := $(if $(filter file,$(origin TRIALS)),5,$(TRIALS))

@@ -26,17 +26,22 @@ It prints progress, a Markdown table per configuration and scenario (success, ta
 pokes, replans, failures by cause), the friction estimate's error after 1, 2 and 3 pokes
 against the run's drawn friction and against the friction the strikes met (`sim_friction`), and writes a CSV with one row per trial as it ends.
 Ctrl-C or SIGTERM stops the sweep after cleaning up its stack and reports what it finished.
+A rerun with the same disturbance and seed resumes from the CSV (`--fresh` starts over): it
+runs only the trials the CSV lacks (or holds as ERROR), resetting the sim once for each one
+it skips, so that every trial still meets its own object and friction field; the tracker
+noise of a resumed trial is drawn afresh, since the noise the skipped trials used is not
+replayed. The sweep of 20 goals per scenario and configuration takes hours: it can be run in
+parts.
 """
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import statistics
 import sys
 from collections import Counter
-from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, fields
+from collections.abc import Callable, Container, Sequence
+from dataclasses import asdict, dataclass, fields, make_dataclass
 from pathlib import Path
 
 import numpy as np
@@ -52,6 +57,7 @@ from poke_planner.tools.stack_session import (
     GoalOutcome, Overrides, interrupt_on_sigterm, run_goal, running_stack,
 )
 from poke_planner.tools.table_report import error_spread
+from poke_planner.tools.trial_csv import TrialWriter, read_trials
 from poke_sim_bridge.disturbance import (
     DISTURBANCES, DisturbanceSettings, disturbance_settings, run_frictions,
 )
@@ -76,6 +82,54 @@ class Trial:
     friction: float = math.nan  # the run's drawn object friction
 
 
+_SEQUENCES = ('friction_after', 'strike_frictions')
+"""GoalOutcome's per-poke fields: space-separated numbers in a CSV cell."""
+
+StackRow = make_dataclass('StackRow', [
+    ('configuration', 'str'), ('scenario', 'str'), ('trial', 'int'), ('disturbance', 'str'),
+    ('seed', 'int'), ('friction', 'float'),
+    *((f.name, 'str' if f.name in _SEQUENCES else f.type) for f in fields(GoalOutcome)),
+    ('succeeded', 'bool')], frozen=True)
+StackRow.__doc__ = """One trial as a row of the sweep's CSV (`trial_csv`): the sweep's disturbance
+and seed, the trial, the run's drawn friction and every GoalOutcome field."""
+
+
+def to_row(trial: Trial, disturbance: str, seed: int) -> StackRow:
+    """`trial`'s CSV row in a sweep of `disturbance` and `seed`."""
+    outcome = asdict(trial.outcome)
+    for name in _SEQUENCES:
+        outcome[name] = ' '.join(repr(value) for value in outcome[name])
+    return StackRow(trial.configuration, trial.scenario, trial.trial, disturbance, seed,
+                    trial.friction, **outcome, succeeded=trial.outcome.succeeded)
+
+
+def from_row(row: StackRow) -> Trial:
+    """The trial a CSV row holds (the inverse of `to_row`)."""
+    outcome = {f.name: getattr(row, f.name) for f in fields(GoalOutcome)}
+    for name in _SEQUENCES:
+        outcome[name] = tuple(float(value) for value in outcome[name].split())
+    return Trial(row.configuration, row.scenario, row.trial, GoalOutcome(**outcome),
+                 row.friction)
+
+
+def finished_trials(path: Path, disturbance: str,
+                    seed: int) -> dict[tuple[str, str, int], Trial]:
+    """The trials an earlier sweep wrote to `path`, by (configuration, scenario, trial), but
+    those the stack could not run (ERROR), which a rerun runs again; ValueError if the CSV is
+    of another kind or another disturbance or seed."""
+    finished: dict[tuple[str, str, int], Trial] = {}
+    for row in read_trials(path, StackRow):
+        if (row.disturbance, row.seed) != (disturbance, seed):
+            raise ValueError(f'{path} holds trials of disturbance {row.disturbance}, seed '
+                             f'{row.seed}: start over with --fresh or choose another --csv')
+        key = (row.configuration, row.scenario, row.trial)
+        if row.state == STACK_ERROR:
+            finished.pop(key, None)
+        else:
+            finished[key] = from_row(row)
+    return finished
+
+
 def log(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
 
@@ -83,9 +137,12 @@ def log(line: str) -> None:
 def run_scenario(scenario: Scenario, configuration: str, trials: int,
                  disturbance: DisturbanceSettings, timeout: float,
                  log_dir: Path, record: Callable[[Trial], None],
-                 real_time_factor: float = 0.0) -> list[Trial]:
-    """All trials of one scenario and configuration on one stack, each passed to `record` as
-    it ends; trials the stack could not run are ERROR."""
+                 real_time_factor: float = 0.0, skip: Container[int] = ()) -> list[Trial]:
+    """The trials of one scenario and configuration on one stack, but those in `skip` (run
+    before), each passed to `record` as it ends; trials the stack could not run are ERROR.
+    No stack starts if every trial is in `skip`."""
+    if all(k in skip for k in range(trials)):
+        return []
     # Run 1 is the sim bridge's start; trial k follows reset k + 1.
     frictions = run_frictions(scenario, disturbance, trials + 1)[1:]
     sim = {f'disturbance.{f.name}': getattr(disturbance, f.name)
@@ -99,6 +156,9 @@ def run_scenario(scenario: Scenario, configuration: str, trials: int,
             for k in range(trials):
                 prefix = f'[{configuration} {scenario.name} trial {k + 1}/{trials}]'
                 log(f'{prefix} {client.reset_sim()}')
+                if k in skip:
+                    log(f'{prefix} in the CSV already: skipped')
+                    continue
                 outcome = run_goal(client, timeout, lambda line: log(f'{prefix} {line}'))
                 log(f'{prefix} {outcome.text()}')
                 done.append(Trial(configuration, scenario.name, k, outcome, frictions[k]))
@@ -106,9 +166,12 @@ def run_scenario(scenario: Scenario, configuration: str, trials: int,
     except (StackError, ContractError) as exc:
         log(f'[{configuration} {scenario.name}] stack failed: {exc}')
         reason = str(exc).splitlines()[0]
-        for k in range(len(done), trials):
-            done.append(Trial(configuration, scenario.name, k, GoalOutcome(STACK_ERROR, reason)))
-            record(done[-1])
+        ran = {t.trial for t in done}
+        for k in range(trials):
+            if k not in skip and k not in ran:
+                done.append(Trial(configuration, scenario.name, k,
+                                  GoalOutcome(STACK_ERROR, reason)))
+                record(done[-1])
     return done
 
 
@@ -175,31 +238,6 @@ def estimation_table(trials: list[Trial], pokes: int = 3) -> str:
     return '\n'.join(lines)
 
 
-class TrialCsv:
-    """The CSV of a sweep, one row per trial written as soon as the trial ends, so an
-    interrupted or killed sweep keeps every trial it finished: configuration, scenario,
-    trial, drawn friction, then every GoalOutcome field."""
-
-    COLUMNS = [f.name for f in fields(GoalOutcome)]
-
-    def __init__(self, path: Path) -> None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self._handle = path.open('w', newline='')
-        self._writer = csv.writer(self._handle)
-        self._writer.writerow(['configuration', 'scenario', 'trial', 'friction', *self.COLUMNS,
-                               'succeeded'])
-        self._handle.flush()
-
-    def write(self, trial: Trial) -> None:
-        row = asdict(trial.outcome)
-        self._writer.writerow([trial.configuration, trial.scenario, trial.trial, trial.friction,
-                               *(row[c] for c in self.COLUMNS), trial.outcome.succeeded])
-        self._handle.flush()
-
-    def close(self) -> None:
-        self._handle.close()
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='stack_benchmark', description=__doc__.split('\n\n')[0])
     parser.add_argument('--trials', type=int, default=5, help='goals per scenario')
@@ -217,6 +255,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help='sim seconds per wall-clock second during strikes (default 0: as '
                              'fast as possible; 1: paced like the real arm)')
     parser.add_argument('--csv', type=Path, default=Path('bench_results/stack.csv'))
+    parser.add_argument('--fresh', action='store_true',
+                        help='start over instead of resuming from the CSV')
     parser.add_argument('--logs', type=Path, default=Path('bench_results/stack_logs'),
                         help='node logs, one directory per configuration and scenario')
     args = parser.parse_args(argv)
@@ -232,22 +272,33 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(str(exc))
     generated = {s.name for s, path in zip(scenarios, paths) if path not in names}
     disturbance = disturbance_settings(args.disturbance, args.seed)
+    if args.fresh:
+        args.csv.unlink(missing_ok=True)
+    try:
+        finished = finished_trials(args.csv, args.disturbance, args.seed)
+    except ValueError as exc:
+        parser.error(str(exc))
+    counts = {s.name: args.random_trials if s.name in generated else args.trials
+              for s in scenarios}
+    trials = [t for (configuration, scenario, k), t in finished.items()
+              if configuration in configurations and k < counts.get(scenario, 0)]
+    if trials:
+        log(f'{len(trials)} trials in {args.csv} already: resuming')
     interrupt_on_sigterm()
-    trials: list[Trial] = []
     interrupted = False
-    table = TrialCsv(args.csv)
+    table = TrialWriter(args.csv, StackRow)
 
     def record(trial: Trial) -> None:
         trials.append(trial)
-        table.write(trial)
+        table.write(to_row(trial, args.disturbance, args.seed))
 
     try:
         for scenario in scenarios:
-            count = args.random_trials if scenario.name in generated else args.trials
             for configuration in configurations:
-                run_scenario(scenario, configuration, count, disturbance, args.timeout,
-                             args.logs / configuration / scenario.name, record,
-                             args.real_time_factor)
+                skip = {k for (c, s, k) in finished if (c, s) == (configuration, scenario.name)}
+                run_scenario(scenario, configuration, counts[scenario.name], disturbance,
+                             args.timeout, args.logs / configuration / scenario.name, record,
+                             args.real_time_factor, skip)
     except KeyboardInterrupt:
         interrupted = True
         log('interrupted: reporting the trials done so far')
