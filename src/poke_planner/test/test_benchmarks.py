@@ -142,29 +142,33 @@ def test_the_stack_benchmark_csv_holds_each_trial_as_soon_as_it_ends(tmp_path):
     trial = stack_benchmark.Trial('robust', 's1', 0, GoalOutcome(
         'SUCCEEDED', '', 4, 1, 2.5, 1.25, 3.75, 0.01, 0.02, 4.0, '', 1.5,
         friction_after=(0.28, 0.29), strike_frictions=(0.3,)), friction=0.3)
-    table.write(stack_benchmark.to_row(trial, 'full', 0))
+    table.write(stack_benchmark.to_row(trial, stack_benchmark.Sweep('full', 0, 0.0)))
     # Still open, as during a sweep that is then killed: the row is already on disk.
     rows = list(csv.DictReader(path.open()))
     table.close()
     assert [(r['configuration'], r['scenario'], r['pokes_executed'], r['succeeded'])
             for r in rows] == [('robust', 's1', '4', 'True')]
     # A rerun reads it back as it was, per-poke values and all.
-    assert stack_benchmark.finished_trials(path, 'full', 0) == {('robust', 's1', 0): trial}
+    assert stack_benchmark.finished_trials(path, stack_benchmark.Sweep('full', 0, 0.0)) == {
+        ('robust', 's1', 0): trial}
 
 
 def test_a_stack_benchmark_rerun_skips_the_trials_done_and_retries_those_the_stack_failed(
         tmp_path):
     path = tmp_path / 'stack.csv'
+    sweep = stack_benchmark.Sweep('full', 3, 0.0)
     outcomes = {0: GoalOutcome('FAILED', 'no plan', failure='NO_PLAN'),
                 1: GoalOutcome(stack_benchmark.STACK_ERROR, 'the sim bridge died')}
     with TrialWriter(path, stack_benchmark.StackRow) as table:
         for k, outcome in outcomes.items():
             table.write(stack_benchmark.to_row(
-                stack_benchmark.Trial('nominal', 's2', k, outcome), 'full', 3))
-    assert list(stack_benchmark.finished_trials(path, 'full', 3)) == [('nominal', 's2', 0)]
-    with pytest.raises(ValueError, match='disturbance full, seed 3: start over with --fresh'):
-        stack_benchmark.finished_trials(path, 'basic', 3)
-    assert stack_benchmark.finished_trials(tmp_path / 'none.csv', 'full', 0) == {}
+                stack_benchmark.Trial('nominal', 's2', k, outcome), sweep))
+    assert list(stack_benchmark.finished_trials(path, sweep)) == [('nominal', 's2', 0)]
+    for other in (stack_benchmark.Sweep('basic', 3, 0.0), stack_benchmark.Sweep('full', 3, 1.0)):
+        with pytest.raises(ValueError, match='disturbance full, seed 3, real_time_factor 0: '
+                                             'start over with --fresh'):
+            stack_benchmark.finished_trials(path, other)
+    assert stack_benchmark.finished_trials(tmp_path / 'none.csv', sweep) == {}
     # Every trial of a cell done before: no stack is started for it.
     assert stack_benchmark.run_scenario(load_scenario('s2'), 'nominal', 2, None, 1.0, tmp_path,
                                         print, skip={0, 1}) == []

@@ -26,7 +26,7 @@ It prints progress, a Markdown table per configuration and scenario (success, ta
 pokes, replans, failures by cause), the friction estimate's error after 1, 2 and 3 pokes
 against the run's drawn friction and against the friction the strikes met (`sim_friction`), and writes a CSV with one row per trial as it ends.
 Ctrl-C or SIGTERM stops the sweep after cleaning up its stack and reports what it finished.
-A rerun with the same disturbance and seed resumes from the CSV (`--fresh` starts over): it
+A rerun with the same disturbance, seed and real-time factor resumes from the CSV (`--fresh` starts over): it
 runs only the trials the CSV lacks (or holds as ERROR), resetting the sim once for each one
 it skips, so that every trial still meets its own object and friction field; the tracker
 noise of a resumed trial is drawn afresh, since the noise the skipped trials used is not
@@ -82,25 +82,34 @@ class Trial:
     friction: float = math.nan  # the run's drawn object friction
 
 
+@dataclass(frozen=True)
+class Sweep:
+    """What makes two runs parts of one sweep, so that a rerun may resume the other's CSV."""
+
+    disturbance: str
+    seed: int
+    real_time_factor: float
+
+
 _SEQUENCES = ('friction_after', 'strike_frictions')
 """GoalOutcome's per-poke fields: space-separated numbers in a CSV cell."""
 
 StackRow = make_dataclass('StackRow', [
-    ('configuration', 'str'), ('scenario', 'str'), ('trial', 'int'), ('disturbance', 'str'),
-    ('seed', 'int'), ('friction', 'float'),
+    ('configuration', 'str'), ('scenario', 'str'), ('trial', 'int'),
+    *((f.name, f.type) for f in fields(Sweep)), ('friction', 'float'),
     *((f.name, 'str' if f.name in _SEQUENCES else f.type) for f in fields(GoalOutcome)),
     ('succeeded', 'bool')], frozen=True)
-StackRow.__doc__ = """One trial as a row of the sweep's CSV (`trial_csv`): the sweep's disturbance
-and seed, the trial, the run's drawn friction and every GoalOutcome field."""
+StackRow.__doc__ = """One trial as a row of the sweep's CSV (`trial_csv`): the trial, its Sweep,
+the run's drawn friction and every GoalOutcome field."""
 
 
-def to_row(trial: Trial, disturbance: str, seed: int) -> StackRow:
-    """`trial`'s CSV row in a sweep of `disturbance` and `seed`."""
+def to_row(trial: Trial, sweep: Sweep) -> StackRow:
+    """`trial`'s CSV row in `sweep`."""
     outcome = asdict(trial.outcome)
     for name in _SEQUENCES:
         outcome[name] = ' '.join(repr(value) for value in outcome[name])
-    return StackRow(trial.configuration, trial.scenario, trial.trial, disturbance, seed,
-                    trial.friction, **outcome, succeeded=trial.outcome.succeeded)
+    return StackRow(trial.configuration, trial.scenario, trial.trial, **asdict(sweep),
+                    friction=trial.friction, **outcome, succeeded=trial.outcome.succeeded)
 
 
 def from_row(row: StackRow) -> Trial:
@@ -112,16 +121,17 @@ def from_row(row: StackRow) -> Trial:
                  row.friction)
 
 
-def finished_trials(path: Path, disturbance: str,
-                    seed: int) -> dict[tuple[str, str, int], Trial]:
-    """The trials an earlier sweep wrote to `path`, by (configuration, scenario, trial), but
+def finished_trials(path: Path, sweep: Sweep) -> dict[tuple[str, str, int], Trial]:
+    """The trials `sweep` wrote to `path` before, by (configuration, scenario, trial), but
     those the stack could not run (ERROR), which a rerun runs again; ValueError if the CSV is
-    of another kind or another disturbance or seed."""
+    of another kind or of another sweep (disturbance, seed or real-time factor)."""
     finished: dict[tuple[str, str, int], Trial] = {}
     for row in read_trials(path, StackRow):
-        if (row.disturbance, row.seed) != (disturbance, seed):
-            raise ValueError(f'{path} holds trials of disturbance {row.disturbance}, seed '
-                             f'{row.seed}: start over with --fresh or choose another --csv')
+        other = Sweep(row.disturbance, row.seed, row.real_time_factor)
+        if other != sweep:
+            raise ValueError(f'{path} holds trials of disturbance {other.disturbance}, seed '
+                             f'{other.seed}, real_time_factor {other.real_time_factor:g}: '
+                             'start over with --fresh or choose another --csv')
         key = (row.configuration, row.scenario, row.trial)
         if row.state == STACK_ERROR:
             finished.pop(key, None)
@@ -275,7 +285,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.fresh:
         args.csv.unlink(missing_ok=True)
     try:
-        finished = finished_trials(args.csv, args.disturbance, args.seed)
+        sweep = Sweep(args.disturbance, args.seed, args.real_time_factor)
+        finished = finished_trials(args.csv, sweep)
     except ValueError as exc:
         parser.error(str(exc))
     counts = {s.name: args.random_trials if s.name in generated else args.trials
@@ -290,7 +301,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     def record(trial: Trial) -> None:
         trials.append(trial)
-        table.write(to_row(trial, args.disturbance, args.seed))
+        table.write(to_row(trial, sweep))
 
     try:
         for scenario in scenarios:
