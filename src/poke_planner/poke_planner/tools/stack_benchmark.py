@@ -127,7 +127,7 @@ def finished_trials(path: Path, sweep: Sweep) -> dict[tuple[str, str, int], Tria
     of another kind or of another sweep (disturbance, seed or real-time factor)."""
     finished: dict[tuple[str, str, int], Trial] = {}
     for row in read_trials(path, StackRow):
-        other = Sweep(row.disturbance, row.seed, row.real_time_factor)
+        other = Sweep(**{f.name: getattr(row, f.name) for f in fields(Sweep)})
         if other != sweep:
             raise ValueError(f'{path} holds trials of disturbance {other.disturbance}, seed '
                              f'{other.seed}, real_time_factor {other.real_time_factor:g}: '
