@@ -195,17 +195,19 @@ class PokeSimulator:
         if q_strike is None:
             return Infeasibility(InfeasibleKind.STRIKING_POINT_UNREACHABLE,
                                  'striking point is out of reach (IK failed)')
-        if self.arm_in_collision(q_strike):
+        touched = self.arm_touches(q_strike)
+        if touched is not None:
             return Infeasibility(InfeasibleKind.STRIKING_POINT_COLLISION,
-                                 'arm collides at the striking configuration')
+                                 f'arm collides with {touched} at the striking configuration')
         q_contact = arm.solve_ik(np.array([*action.contact_point, action.height]), yaw,
                                  seed=q_strike)
         if q_contact is None:
             return Infeasibility(InfeasibleKind.CONTACT_POINT_UNREACHABLE,
                                  'contact point is out of reach (IK failed)')
-        if self.arm_in_collision(q_contact, ignore_object=True):
+        touched = self.arm_touches(q_contact, ignore_object=True)
+        if touched is not None:
             return Infeasibility(InfeasibleKind.CONTACT_POINT_COLLISION,
-                                 'arm collides at the contact configuration')
+                                 f'arm collides with {touched} at the contact configuration')
         # The arm comes down onto the striking point and lifts away after the strike
         # (`execute`): a rollout without those configurations planned pokes the driver then
         # refused, and the replan from the same pose planned them again (two nominal S5 goals
@@ -409,8 +411,19 @@ class PokeSimulator:
     def arm_in_collision(self, q: np.ndarray, ignore_object: bool = False) -> bool:
         """Whether the arm, teleported to `q`, touches the table, an obstacle or (unless
         `ignore_object`) the object."""
+        return self.arm_touches(q, ignore_object) is not None
+
+    def arm_touches(self, q: np.ndarray, ignore_object: bool = False) -> str | None:
+        """What the arm, teleported to `q`, touches, for a refusal's reason: 'the object'
+        (unless `ignore_object`), 'an obstacle' or 'the table', in that order; None if
+        nothing."""
         world = self.world
         world.arm.set_configuration(q)
         pb.performCollisionDetection(physicsClientId=world.client)
         others = self._arm_obstacles if ignore_object else self._arm_obstacles | {world.object}
-        return world.touching(world.arm.body, others)
+        touched = world.touched(world.arm.body, others)
+        if not touched:
+            return None
+        if world.object in touched:
+            return 'the object'
+        return 'the table' if touched == {world.table} else 'an obstacle'

@@ -33,6 +33,7 @@ and every stream's stamps only go forward.
 from __future__ import annotations
 
 import collections
+import math
 import queue
 import threading
 import time
@@ -345,6 +346,13 @@ class SimBridgeNode(Node):
         finally:
             self._clock.physics_ended()
             self._release()  # before the terminal status: the next strike may follow at once
+        if outcome.infeasibility is not None:  # what to replay when a planned poke is refused
+            self.get_logger().info(
+                f'strike {strike_id}: contact ({action.contact_point[0]:.4f}, '
+                f'{action.contact_point[1]:.4f}), direction '
+                f'{math.degrees(action.direction_yaw):.1f}°, {action.speed:.2f} m/s; the object '
+                f'rests at ({rest.x:.4f}, {rest.y:.4f}, '
+                f'yaw {math.degrees(rest.yaw):.2f}°) in the simulator')
         self._report_outcome(strike_id, outcome, error, friction)
 
     def _report_outcome(self, strike_id: int, outcome: PokeOutcome,

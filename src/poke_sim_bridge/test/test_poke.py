@@ -241,3 +241,18 @@ def test_a_carried_pose_keeps_its_place_and_turn_relative_to_the_object():
     itself = carry_pose(planned, planned, observed)
     assert (itself.x, itself.y, itself.yaw) == pytest.approx((observed.x, observed.y, observed.yaw),
                                                              abs=1e-12)
+
+
+def test_a_refused_striking_configuration_says_what_the_arm_touches(simulator):
+    # The hand waiting to strike the -x face: inside a post standing there, or pressed
+    # against the object itself (no run-up at all).
+    striking_x = START.x - BOX_SIZE[0] / 2.0 - D_EXTEND
+    post = Box(center=(striking_x, START.y), size=(0.02, 0.02, 0.1))
+    with PokeWorld(make_scenario(obstacles=(post,))) as world:
+        blocked = PokeSimulator(world).simulate(START, poke(MINUS_X_FACE, 0.5))
+    pressed = simulator.simulate(
+        START, face_poke(START, BOX_SIZE, MINUS_X_FACE, 0.5, 0.0, HEIGHT, 0.0))
+    for outcome, what in ((blocked, 'an obstacle'), (pressed, 'the object')):
+        assert outcome.infeasibility is not None
+        assert outcome.infeasibility.kind is InfeasibleKind.STRIKING_POINT_COLLISION
+        assert f'collides with {what} at the striking configuration' in outcome.reason
