@@ -19,8 +19,9 @@ HEIGHT = BOX_SIZE[2] / 2.0
 MINUS_X_FACE, MINUS_Y_FACE = 2, 3  # striking these faces pushes along +x and +y
 
 
-def poke(face: int, speed: float, offset: float = 0.0, pose: PlanarPose = START):
-    return face_poke(pose, BOX_SIZE, face, speed, D_EXTEND, HEIGHT, offset)
+def poke(face: int, speed: float, offset: float = 0.0, pose: PlanarPose = START,
+         d_extend: float = D_EXTEND):
+    return face_poke(pose, BOX_SIZE, face, speed, d_extend, HEIGHT, offset)
 
 
 def test_centred_poke_moves_object_along_strike_direction(simulator):
@@ -250,8 +251,7 @@ def test_a_refused_striking_configuration_says_what_the_arm_touches(simulator):
     post = Box(center=(striking_x, START.y), size=(0.02, 0.02, 0.1))
     with PokeWorld(make_scenario(obstacles=(post,))) as world:
         blocked = PokeSimulator(world).simulate(START, poke(MINUS_X_FACE, 0.5))
-    pressed = simulator.simulate(
-        START, face_poke(START, BOX_SIZE, MINUS_X_FACE, 0.5, 0.0, HEIGHT, 0.0))
+    pressed = simulator.simulate(START, poke(MINUS_X_FACE, 0.5, d_extend=0.0))
     for outcome, what in ((blocked, 'an obstacle'), (pressed, 'the object')):
         assert outcome.infeasibility is not None
         assert outcome.infeasibility.kind is InfeasibleKind.STRIKING_POINT_COLLISION
