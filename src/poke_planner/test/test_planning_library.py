@@ -316,9 +316,9 @@ def test_a_start_touching_an_obstacle_is_accepted_but_not_one_inside_it():
 
 
 @pytest.mark.parametrize('name', ['pokerrt', 'informed_pokerrt'])
-def test_a_box_left_where_every_poke_sweeps_the_arm_into_an_obstacle_is_unmovable(name):
-    # Straddling S5's tunnel (a disturbed run left it there): the divider blocks the hand on
-    # both sides, every poke was stopped by the arm's collision.
+def test_a_box_left_under_s5s_lintel_is_unmovable_at_once(name):
+    # Straddling S5's tunnel (a disturbed run left it there): the divider blocks the arm on
+    # both sides. Known before any search (`TunnelTraps`), not after hundreds of pokes.
     scenario = load_scenario('s5')
     planner = make_planner(name, scenario, SimPropagator, PlannerSettings(time_budget_s=60.0))
     try:
@@ -327,5 +327,22 @@ def test_a_box_left_where_every_poke_sweeps_the_arm_into_an_obstacle_is_unmovabl
     finally:
         planner.close()
     assert result.status is PlanResult.NO_PLAN and result.unmovable
-    assert 'no poke of robot 1 moves the object at (0.499, -0.007)' in result.reason
-    assert result.stats.simulated_pokes == result.stats.arm_blocked_pokes > 0
+    assert "moves the object at (0.499, -0.007): it rests under a tunnel's lintel" \
+        in result.reason
+    assert result.stats.simulated_pokes == 0
+
+
+def test_a_box_where_every_strike_is_infeasible_is_unmovable():
+    # Beyond S6's poking reach (a disturbed run left it there), though a contour point is
+    # still within arm_reach: the search finds every candidate infeasible.
+    scenario = load_scenario('s6')
+    planner = make_planner('informed_pokerrt', scenario, SimPropagator,
+                           PlannerSettings(time_budget_s=60.0))
+    try:
+        stranded = PlanarPose(0.884, 0.021, 0.0)
+        result = planner.solve(PlanningProblem(scenario, stranded, scenario.goal), seed=0)
+    finally:
+        planner.close()
+    assert result.status is PlanResult.NO_PLAN and result.unmovable
+    assert 'no poke of robot 1 moves the object at (0.884, 0.021): every one tried from ' \
+        'there was infeasible' in result.reason

@@ -23,6 +23,7 @@ from poke_planner.planning.robustness import (
 )
 from poke_planner.planning.rollouts import Rollouts
 from poke_planner.planning.settings import PlannerSettings
+from poke_planner.planning.tunnel_traps import TunnelTraps
 from poke_planner.planning.validity import PoseValidity
 
 
@@ -108,6 +109,15 @@ class Planner(abc.ABC):
         samples = ObjectSamples.draw(self.settings.robust_samples,
                                      np.random.default_rng([seed, SAMPLES_STREAM]))
         robust = self.outcome_check = self._outcome_check(problem, samples)
+        traps = self.tunnel_traps()
+        if traps is not None and traps.traps(problem.start) \
+                and not problem.goal.contains(problem.start):
+            return PlanningResult(
+                PlanResult.NO_PLAN,
+                f'no plan: no poke of robot 1 moves the object at ({problem.start.x:.3f}, '
+                f'{problem.start.y:.3f}): it rests under a tunnel\'s lintel, where every '
+                f'{self.action_name} around it is infeasible or sweeps the arm into the divider',
+                stats=PlanningStats(termination.elapsed()), unmovable=True)
         # The robust search gets robust_time_s: from some starts its time has a heavy tail
         # (S6 from starts within 3 mm of each other: 3 to 20 s, or over 60 s; 1 to 7 s
         # nominally), and a nominal plan in time beats no plan.
@@ -147,6 +157,11 @@ class Planner(abc.ABC):
                             self.settings.robust_fraction, (base[0], base[1]),
                             self.poke_reach(), self.settings.robust_goal_margin,
                             nominal_margin=fallback, bracket=self.settings.robust_bracket)
+
+    def tunnel_traps(self) -> TunnelTraps | None:
+        """The poses under a lintel from which this planner's actions cannot move the
+        object (a node there is a dead end), or None: a planner that does not know."""
+        return None
 
     def poke_reach(self) -> float:
         """Farthest object centre (m from robot 1's base) from which a poke can still move

@@ -28,6 +28,7 @@ from poke_planner.planning.propagator import PropagatorFactory
 from poke_planner.planning.sampling import ConfigurationSampler
 from poke_planner.planning.settings import PlannerSettings
 from poke_planner.planning.tree import PokeTree, fewest_pokes
+from poke_planner.planning.tunnel_traps import TunnelTraps
 
 MIN_PROGRESS = 1e-3  # a poke that moves the object less than this (m) adds no node
 
@@ -42,6 +43,8 @@ class PokeRRT(Planner):
         super().__init__(scenario, propagators, settings)
         # Candidates whose hand would hit an obstacle are dropped before IK is paid for.
         self.hand_clearance = HandClearance(scenario.static_boxes(), settings.d_extend)
+        self.traps = TunnelTraps(scenario, settings, self.hand_clearance, self.rollouts,
+                                 MIN_PROGRESS)
 
     def _solve(self, problem: PlanningProblem, termination: Termination,
                rng: np.random.Generator) -> PlanningResult:
@@ -107,9 +110,14 @@ class PokeRRT(Planner):
                first: bool) -> bool:
         """Whether the resting pose `pose` of `action` from `start` (the plan's `first` poke
         or a later one) may join the tree: clear of obstacles and on the table, and not a
-        likely dead end beyond robot 1's reach."""
+        likely dead end: under a tunnel's lintel where no poke moves the object (unless it is
+        in the goal region), or beyond robot 1's reach."""
         return (self.validity.is_valid(pose)
+                and (not self.traps.traps(pose) or self.outcome_check.goal.contains(pose))
                 and self.outcome_check.keeps_within_reach(start, action, pose, first))
+
+    def tunnel_traps(self) -> TunnelTraps:
+        return self.traps
 
     def reached(self, tree: PokeTree, node: int) -> bool:
         """Whether tree node `node` counts as reaching the goal (robustly, with samples)."""

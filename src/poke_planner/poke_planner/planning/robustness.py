@@ -134,6 +134,11 @@ class OutcomeCheck:
         self.nominal_landings: dict[tuple[PlanarPose, Action], PlanarPose] = {}
 
     @property
+    def goal(self) -> GoalRegion:
+        """The request's goal region."""
+        return self._goal
+
+    @property
     def is_nominal(self) -> bool:
         """True if nothing is checked: no samples (robust_samples 0, or no spread)."""
         return not any(self._samples)
