@@ -63,6 +63,9 @@ class Planner(abc.ABC):
         # A start is where the object really rests: it may touch an obstacle it grazed, so
         # only overlaps deeper than the contact tolerance make it invalid.
         self.start_validity = PoseValidity(scenario, -START_CONTACT_TOLERANCE)
+        # The poses under a lintel from which this planner's actions cannot move the object
+        # (a node there is a dead end), or None: a planner that does not know.
+        self.traps: TunnelTraps | None = None
 
     @property
     def reach(self) -> float:
@@ -106,11 +109,7 @@ class Planner(abc.ABC):
             return PlanningResult(status, reason, stats=PlanningStats(termination.elapsed()),
                                   unmovable=self.out_of_reach(problem.start))
         seed = self.settings.seed if seed is None else seed
-        samples = ObjectSamples.draw(self.settings.robust_samples,
-                                     np.random.default_rng([seed, SAMPLES_STREAM]))
-        robust = self.outcome_check = self._outcome_check(problem, samples)
-        traps = self.tunnel_traps()
-        if traps is not None and traps.traps(problem.start) \
+        if self.traps is not None and self.traps.traps(problem.start) \
                 and not problem.goal.contains(problem.start):
             return PlanningResult(
                 PlanResult.NO_PLAN,
@@ -118,6 +117,9 @@ class Planner(abc.ABC):
                 f'{problem.start.y:.3f}): it rests under a tunnel\'s lintel, where every '
                 f'{self.action_name} around it is infeasible or sweeps the arm into the divider',
                 stats=PlanningStats(termination.elapsed()), unmovable=True)
+        samples = ObjectSamples.draw(self.settings.robust_samples,
+                                     np.random.default_rng([seed, SAMPLES_STREAM]))
+        robust = self.outcome_check = self._outcome_check(problem, samples)
         # The robust search gets robust_time_s: from some starts its time has a heavy tail
         # (S6 from starts within 3 mm of each other: 3 to 20 s, or over 60 s; 1 to 7 s
         # nominally), and a nominal plan in time beats no plan.
@@ -157,11 +159,6 @@ class Planner(abc.ABC):
                             self.settings.robust_fraction, (base[0], base[1]),
                             self.poke_reach(), self.settings.robust_goal_margin,
                             nominal_margin=fallback, bracket=self.settings.robust_bracket)
-
-    def tunnel_traps(self) -> TunnelTraps | None:
-        """The poses under a lintel from which this planner's actions cannot move the
-        object (a node there is a dead end), or None: a planner that does not know."""
-        return None
 
     def poke_reach(self) -> float:
         """Farthest object centre (m from robot 1's base) from which a poke can still move

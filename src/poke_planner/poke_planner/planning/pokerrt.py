@@ -116,9 +116,6 @@ class PokeRRT(Planner):
                 and (not self.traps.traps(pose) or self.outcome_check.goal.contains(pose))
                 and self.outcome_check.keeps_within_reach(start, action, pose, first))
 
-    def tunnel_traps(self) -> TunnelTraps:
-        return self.traps
-
     def reached(self, tree: PokeTree, node: int) -> bool:
         """Whether tree node `node` counts as reaching the goal (robustly, with samples)."""
         child = tree.nodes[node]
