@@ -276,6 +276,23 @@ def test_a_poke_refused_for_its_joint_speeds_goes_again_a_little_slower_once():
     assert run.next_action().speed == PLAN.actions[1].speed == planned
 
 
+def test_a_last_poke_refused_for_its_joint_speeds_is_replanned_and_only_then_slowed():
+    """Slower, the poke that decides the goal falls short (S6: beyond the reach)."""
+    run = executing()
+    run.poke_done(MIDDLE, now=3.0)
+    planned = PLAN.actions[1].speed
+    assert run.poke_refused('joint velocity limits exceeded', now=3.5,
+                            max_speed=0.9 * planned) is ExecutorState.REPLANNING
+    assert run.replans == 1 and 'refused poke 2' in run.reason
+    # No plan from here: the last poke is resumed, and goes as fast as the arm allows.
+    assert run.plan_failed('no plan', FailureCause.NO_PLAN, now=4.0) is ExecutorState.EXECUTING
+    assert run.next_action().speed == planned
+    assert run.poke_refused('joint velocity limits exceeded', now=4.5,
+                            max_speed=0.9 * planned) is ExecutorState.EXECUTING
+    assert run.next_action().speed == pytest.approx(0.95 * 0.9 * planned)
+    assert run.poke_done(END, now=5.0) is ExecutorState.SUCCEEDED
+
+
 @pytest.mark.parametrize('max_speed', [None, 0.39])  # no speed given; 0.37 m/s < 80 % of 0.5
 def test_a_refused_poke_that_cannot_go_nearly_as_fast_is_replanned(max_speed):
     run = executing()

@@ -22,10 +22,12 @@ be made, is sent again once at that speed less SLOWED_MARGIN if that is at least
 MIN_SLOWED_FRACTION of the planned speed: re-anchored to where the object really rests, a
 planned poke may need a few per cent more joint speed than the limits allow, and a
 slightly slower poke beats a replan (near the reach's edge often a failed one); its
-shorter slide is then checked like any other poke's. A resumed poke (below) is sent at that
-speed however much slower it is: the planner has just found no plan from there, so the
-alternative is failing (S6's last strikes, capped by joint 4 at 0.6 m/s where 0.9 was
-planned).
+shorter slide is then checked like any other poke's. Not the plan's last poke: it decides
+the goal, and slower it falls short (in S6, beyond the reach), so it is replanned from where
+the object rests and resumed only if the planner finds no plan there. A resumed poke (below)
+is sent at that speed however much slower it is: the planner has just found no plan from
+there, so the alternative is failing (S6's last strikes, capped by joint 4 at 0.6 m/s where
+0.9 was planned).
 
 A replan that finds no plan after the object drifted off the
 plan resumes the plan it left (`plan_failed`): near the edge of the arm's reach, where
@@ -181,12 +183,15 @@ class GoalRun:
         """The arm cannot carry out `next_action` from where the object really rests (out of
         reach, joint limits): nothing moved, so send it again slower if the driver gave the
         fastest feasible `max_speed` and that is not much slower (once; any slower for a
-        resumed poke, where the planner found no plan), else plan again from the same pose."""
+        resumed poke, where the planner found no plan), else plan again from the same pose.
+        The plan's last poke is planned again rather than slowed, and resumed (slowed) only
+        if the planner finds no plan from here."""
         self._require(ExecutorState.EXECUTING)
         planned = self.plan.actions[self._next_poke]
         stuck = self._unplannable is not None and self._unplannable[0] == self.observed
-        if max_speed is not None and self._slowed_speed is None \
-                and isinstance(planned, PokeAction):
+        slowable = max_speed is not None and isinstance(planned, PokeAction)
+        last = self._next_poke == self.plan.num_pokes - 1
+        if slowable and self._slowed_speed is None and (stuck or not last):
             slowed = (1.0 - SLOWED_MARGIN) * max_speed
             # Where the planner has just found no plan, any slower poke beats failing.
             enough = slowed > 0.0 if stuck else slowed >= MIN_SLOWED_FRACTION * planned.speed
@@ -197,14 +202,18 @@ class GoalRun:
                                    f'sending it at {slowed:.2f} m/s instead of '
                                    f'{planned.speed:.2f} m/s')
         self._slowed_speed = None
-        self._resumable = False
         why = f'the arm refused poke {self._next_poke + 1}: {reason}'
         if stuck:
             # Nothing moved since the planner found no plan from here: it would not now.
             return self.finish(ExecutorState.FAILED, f'{why}, and from here, where the plan '
                                f'was resumed, {self._unplannable[1]}', now,
                                FailureCause.NO_PLAN)
-        return self._replan(why, now)
+        state = self._replan(why, now)
+        # A slower last poke falls short of where it was planned to land: in S6, beyond the
+        # reach. The planner, from where the object really rests, plans a last poke the arm
+        # can make there; only if it finds none is this one sent, as fast as the arm allows.
+        self._resumable = slowable and last
+        return state
 
     def _replan(self, why: str, now: float) -> ExecutorState:
         """REPLANNING from the observed pose, or FAILED once `max_replans` is used up."""
