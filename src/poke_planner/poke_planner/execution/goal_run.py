@@ -33,9 +33,10 @@ A replan that finds no plan after the object drifted off the
 plan resumes the plan it left (`plan_failed`): near the edge of the arm's reach, where
 drift is most likely, a new plan is often impossible while the old plan's next poke, sent
 from where the object rests, still gets there; failing is never better. After a poke the
-arm refused, or where no poke can move the object, there is nothing to resume: FAILED; and
-a resumed poke the arm refuses (and cannot be sent slower) fails the goal at once, since the
-planner has just found no plan from where the object still rests.
+arm refused (but for a last poke it would make slower), or where no poke can move the
+object, there is nothing to resume: FAILED; and a resumed poke the arm refuses (and cannot
+be sent slower) fails the goal at once, since the planner has just found no plan from where
+the object still rests.
 
 Book-keeping: `pokes_executed` and `replans` count over the whole goal; the time spent in
 PLANNING and REPLANNING adds up to `planning_time_s` and the time spent EXECUTING to
