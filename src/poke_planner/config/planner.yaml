@@ -232,6 +232,14 @@ planner_node:
     # after about 36 s) starts over with this weight for the time left. 0.1: the weight that
     # crossed those dividers. Equal to rewire_yaw_weight: no second search.
     retry_rewire_yaw_weight: 0.1
+    # A search can end with no node left to extend (each retired after
+    # max_extension_failures, or pruned by a better one) while time remains and no plan was
+    # found, as S6 replans did after 3 to 58 s: it then starts over with a new tree from the
+    # generator's next draws, up to this many times (random restarts cut a search time's
+    # heavy tail). Not when nothing grew from the start: that start is answered at once.
+    # 0: such a search ends with NO_PLAN. 2: S6, 20 disturbed closed-loop trials, 8/20 against
+    # 6/20 at 0; 20 generated tables 14/20 both (README, Benchmarks).
+    dead_tree_restarts: 2
     # Share of the strike directions the arm must be able to make (at speed_min or faster,
     # from the strike speed map) at a distance from robot 1's base for it to count as within
     # the poking reach: the reach the robustness checks keep the object within (dead ends).

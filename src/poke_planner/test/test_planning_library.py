@@ -11,7 +11,9 @@ from poke_interfaces_py.scenario_loader import load_scenario
 from poke_planner.planning import make_planner
 from poke_planner.planning.actions import candidate_contacts, in_cone, sample_speeds
 from poke_planner.planning.informed_pokerrt import CENTRED, InformedPokeRRT, _Search
-from poke_planner.planning.problem import PlanningProblem, PlanningStats, Termination
+from poke_planner.planning.problem import (
+    PlanningProblem, PlanningResult, PlanningStats, Termination,
+)
 from poke_planner.planning.sampling import ConfigurationSampler
 from poke_planner.planning.settings import PlannerSettings
 from poke_planner.planning.tree import PokeTree, fewest_pokes
@@ -282,22 +284,43 @@ def test_informed_pokerrt_stops_refining_once_its_plan_has_the_predicted_pokes()
     assert result.stats.planning_time_s < 60.0  # it did not refine for its whole 120 s
 
 
+def _informed_s1_failure(**settings) -> PlanningResult:
+    """Informed PokeRRT's answer in S1 (seed 0, 60 s) with `settings`, expected to be NO_PLAN."""
+    scenario = load_scenario('s1')
+    planner = make_planner('informed_pokerrt', scenario, SimPropagator,
+                           PlannerSettings(time_budget_s=60.0, **settings))
+    try:
+        result = planner.solve(PlanningProblem.from_scenario(scenario), seed=0)
+    finally:
+        planner.close()
+    assert result.status is PlanResult.NO_PLAN, result.reason
+    assert result.stats.planning_time_s < 60.0
+    return result
+
+
 def test_informed_pokerrt_starts_over_once_when_its_node_limit_fills_without_a_plan():
     # S1 takes about 40 nodes: 8 fill up before a plan. With a retry weight equal to the
     # rewiring weight there is no second search; with another, one more.
-    scenario = load_scenario('s1')
-    problem = PlanningProblem.from_scenario(scenario)
     iterations = {}
     for retry in (0.0, 0.1):
-        planner = make_planner('informed_pokerrt', scenario, SimPropagator, PlannerSettings(
-            max_nodes=8, time_budget_s=60.0, retry_rewire_yaw_weight=retry))
-        try:
-            result = planner.solve(problem, seed=0)
-        finally:
-            planner.close()
-        assert result.status is PlanResult.NO_PLAN and 'node limit' in result.reason
+        result = _informed_s1_failure(max_nodes=8, retry_rewire_yaw_weight=retry)
+        assert 'node limit' in result.reason
         iterations[retry] = result.stats.iterations
     assert iterations[0.1] > iterations[0.0]
+
+
+def test_informed_pokerrt_starts_a_search_whose_tree_died_over_with_a_new_tree():
+    # A rewiring radius of a metre makes the start dominate every node a poke adds, so the
+    # start is the only node left to extend and retires after two failed extensions: the
+    # tree dies well inside the budget. Each restart searches again from the start.
+    iterations = {}
+    for restarts in (0, 2):
+        result = _informed_s1_failure(rewire_radius_fraction=10.0, max_extension_failures=2,
+                                      dead_tree_restarts=restarts)
+        assert 'failed to extend' in result.reason
+        iterations[restarts] = result.stats.iterations
+    # each restart extends its start at least max_extension_failures times before it retires
+    assert iterations[2] >= iterations[0] + 2 * 2
 
 
 def test_a_start_touching_an_obstacle_is_accepted_but_not_one_inside_it():

@@ -60,19 +60,21 @@ class PokeRRT(Planner):
         that lands in the goal region nominally (fewest pokes, then closest to the goal's
         centre), added to the tree as the plan's last: the nominal fallback's plan from the
         tree the robust search grew, instead of a second search (`stats.nominal_fallback`)."""
-        landings = self.outcome_check.nominal_landings
-        if goal_nodes or not landings:
-            return goal_nodes
-        nodes = {node.pose: i for i, node in enumerate(tree.nodes)}
-        centre = problem.goal.position
-        candidates = [(nodes[start], action, pose)
-                      for (start, action), pose in landings.items() if start in nodes]
+        candidates = [] if goal_nodes else self.nominal_landings_from(tree)
         if not candidates:
             return goal_nodes
+        centre = problem.goal.position
         parent, action, pose = min(candidates, key=lambda c: (
             tree.nodes[c[0]].pokes, math.dist(c[2].position(), centre)))
         stats.nominal_fallback = True
         return [tree.add(pose, parent, action)]
+
+    def nominal_landings_from(self, tree: PokeTree) -> list[tuple[int, Action, PlanarPose]]:
+        """The pokes the robustness checks turned down that land in the goal region nominally
+        and start from a node of `tree`: (that node, the poke, where it lands)."""
+        nodes = {node.pose: i for i, node in enumerate(tree.nodes)}
+        return [(nodes[start], action, pose) for (start, action), pose
+                in self.outcome_check.nominal_landings.items() if start in nodes]
 
     def grow(self, tree: PokeTree, problem: PlanningProblem, termination: Termination,
              rng: np.random.Generator, stats: PlanningStats, stop_at_goal: bool) -> list[int]:

@@ -202,6 +202,11 @@ class PlannerSettings:
         'the time left, with this rewire_yaw_weight (equal to rewire_yaw_weight: no second '
         'search)',
         0.0, 10.0)
+    dead_tree_restarts: int = setting(
+        2,
+        'informed_pokerrt only: times a search whose tree has no node left to extend, with '
+        'time left and no plan, starts over with a new tree (0: it ends with NO_PLAN at once)',
+        0, 100)
     reach_directions: float = setting(
         0.75,
         'informed_pokerrt only: share of the strike directions (at speed_min or faster) the arm '
