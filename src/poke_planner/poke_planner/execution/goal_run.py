@@ -203,18 +203,17 @@ class GoalRun:
                                    f'sending it at {slowed:.2f} m/s instead of '
                                    f'{planned.speed:.2f} m/s')
         self._slowed_speed = None
+        # A slower last poke falls short of where it was planned to land: in S6, beyond the
+        # reach. The planner, from where the object really rests, plans a last poke the arm
+        # can make there; only if it finds none is this one sent, as fast as the arm allows.
+        self._resumable = slowable and last
         why = f'the arm refused poke {self._next_poke + 1}: {reason}'
         if stuck:
             # Nothing moved since the planner found no plan from here: it would not now.
             return self.finish(ExecutorState.FAILED, f'{why}, and from here, where the plan '
                                f'was resumed, {self._unplannable[1]}', now,
                                FailureCause.NO_PLAN)
-        state = self._replan(why, now)
-        # A slower last poke falls short of where it was planned to land: in S6, beyond the
-        # reach. The planner, from where the object really rests, plans a last poke the arm
-        # can make there; only if it finds none is this one sent, as fast as the arm allows.
-        self._resumable = slowable and last
-        return state
+        return self._replan(why, now)
 
     def _replan(self, why: str, now: float) -> ExecutorState:
         """REPLANNING from the observed pose, or FAILED once `max_replans` is used up."""
