@@ -240,6 +240,15 @@ planner_node:
     # 0: such a search ends with NO_PLAN. 2: S6, 20 disturbed closed-loop trials, 8/20 against
     # 6/20 at 0; 20 generated tables 14/20 both (README, Benchmarks).
     dead_tree_restarts: 2
+    # A search that has run this long (s) without a plan starts over with a new tree (the
+    # generator's next draws), each new one allowed twice as long as the one before: random
+    # restarts against the search time's heavy tail, which a dead tree is only one case of.
+    # Of 95 disturbed S6 first plans, 89 took 13-55 s and 6 took 126-217 s; tunnel tables'
+    # first plans varied 12-137 s from one run to the next. 40 s: past most searches that
+    # find a plan. S6, 20 disturbed closed-loop trials, 10/20 against 9/20 at 0; 40
+    # generated tables 31/40 both, first plan 1.00-1.02x (README, Benchmarks). 0: a search
+    # runs until a plan or the budget.
+    restart_after_s: 40.0
     # Share of the strike directions the arm must be able to make (at speed_min or faster,
     # from the strike speed map) at a distance from robot 1's base for it to count as within
     # the poking reach: the reach the robustness checks keep the object within (dead ends).

@@ -318,9 +318,27 @@ def test_informed_pokerrt_starts_a_search_whose_tree_died_over_with_a_new_tree()
         result = _informed_s1_failure(rewire_radius_fraction=10.0, max_extension_failures=2,
                                       dead_tree_restarts=restarts)
         assert 'failed to extend' in result.reason
+        assert result.stats.restarts == restarts
         iterations[restarts] = result.stats.iterations
     # each restart extends its start at least max_extension_failures times before it retires
     assert iterations[2] >= iterations[0] + 2 * 2
+
+
+def test_informed_pokerrt_starts_a_search_over_when_it_runs_past_restart_after_s():
+    # S1's plan takes far more than a millisecond of search: the first trees run out of
+    # patience, and since each new one is allowed twice as long, one still finds a plan.
+    scenario = load_scenario('s1')
+    found = {}
+    for patience in (0.0, 0.001):
+        planner = make_planner('informed_pokerrt', scenario, SimPropagator,
+                               PlannerSettings(time_budget_s=60.0, restart_after_s=patience))
+        try:
+            found[patience] = planner.solve(PlanningProblem.from_scenario(scenario), seed=0)
+        finally:
+            planner.close()
+        assert found[patience].status is PlanResult.SUCCESS, found[patience].reason
+    assert found[0.0].stats.restarts == 0
+    assert found[0.001].stats.restarts >= 1
 
 
 def test_a_start_touching_an_obstacle_is_accepted_but_not_one_inside_it():

@@ -35,7 +35,8 @@ without a plan starts over, for the time left, pruning by position and yaw
 (`retry_rewire_yaw_weight`). Pruning and retiring nodes after `max_extension_failures` can
 also leave a tree with no node to extend while time remains; such a search starts over with
 a new tree, up to `dead_tree_restarts` times (random restarts, against the search time's
-heavy tail), unless nothing grew from the start at all.
+heavy tail), unless nothing grew from the start at all; so does one that has run
+`restart_after_s` without a plan, each new tree allowed twice as long as the last.
 The plan returned never has more pokes than the tree's first solution (`initial_pokes`).
 """
 from __future__ import annotations
@@ -225,24 +226,28 @@ class InformedPokeRRT(PokeRRT):
         except MapStopped:
             return PlanningResult(PlanResult.TIMEOUT, 'stopped while the goal maps were built',
                                   stats=stats)
-        yaw_weight, restarts = self.settings.rewire_yaw_weight, 0
+        yaw_weight, dead_trees = self.settings.rewire_yaw_weight, 0
+        patience = self.settings.restart_after_s or math.inf
         while True:
             search = _Search(problem, termination,
                              PokeTree(problem.start, self.settings.yaw_weight), field_,
                              pokes_to_go, rng, stats, rewire_yaw_weight=yaw_weight)
             searching = termination.elapsed()
-            self.improve(search, deadline=math.inf, stop_at_goal=True)
+            self.improve(search, deadline=searching + patience, stop_at_goal=True)
             if search.goal_nodes or termination.out_of_time() or \
                     self.nominal_landings_from(search.tree):
                 break  # a plan (or the nominal fallback's), or no time left
-            if termination.should_stop(len(search.tree)):  # the node limit
+            if termination.elapsed() >= searching + patience:
+                patience *= 2  # ran out of patience: a new tree, allowed twice as long
+            elif termination.should_stop(len(search.tree)):  # the node limit
                 if yaw_weight == self.settings.retry_rewire_yaw_weight:
                     break
                 yaw_weight = self.settings.retry_rewire_yaw_weight
-            elif len(search.tree) == 1 or restarts == self.settings.dead_tree_restarts:
+            elif len(search.tree) == 1 or dead_trees == self.settings.dead_tree_restarts:
                 break  # nothing grows from the start itself, or no restart left
             else:
-                restarts += 1  # the tree died: a new one, from the generator's next draws
+                dead_trees += 1  # the tree died: a new one, from the generator's next draws
+            stats.restarts += 1
         if search.goal_nodes:
             search.stats.initial_pokes = int(search.best)
             start = problem.start

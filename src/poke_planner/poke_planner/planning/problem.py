@@ -75,6 +75,7 @@ class PlanningStats:
     # the goal in (NaN: not checked, robust_samples = 0)
     robustness_pokes: int = 0  # pokes re-simulated under the object samples
     nominal_fallback: bool = False  # no plan passed the robustness checks: planned nominally
+    restarts: int = 0  # times the search threw its tree away and started over (informed)
 
     def count(self, outcome: PokeOutcome) -> None:
         """Count a rollout: simulated unless it was infeasible, and apart those the arm's

@@ -207,6 +207,11 @@ class PlannerSettings:
         'informed_pokerrt only: times a search whose tree has no node left to extend, with '
         'time left and no plan, starts over with a new tree (0: it ends with NO_PLAN at once)',
         0, 100)
+    restart_after_s: float = setting(
+        40.0,
+        'informed_pokerrt only: a search that has run this long (s) without a plan starts over '
+        'with a new tree, each new one allowed twice as long as the one before (0: never)',
+        0.0, 10000.0)
     reach_directions: float = setting(
         0.75,
         'informed_pokerrt only: share of the strike directions (at speed_min or faster) the arm '
