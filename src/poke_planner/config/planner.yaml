@@ -246,8 +246,10 @@ planner_node:
     # Of 95 disturbed S6 first plans, 89 took 13-55 s and 6 took 126-217 s; tunnel tables'
     # first plans varied 12-137 s from one run to the next. 40 s: past most searches that
     # find a plan. S6, 20 disturbed closed-loop trials, 10/20 against 9/20 at 0; 40
-    # generated tables 31/40 both, first plan 1.00-1.02x (README, Benchmarks). 0: a search
-    # runs until a plan or the budget.
+    # generated tables 31/40 both, first plan 1.00-1.02x (README, Benchmarks). Wall-clock,
+    # like robust_time_s: a search that runs this long depends on the machine's speed as well
+    # as on the seed (one that finds its plan sooner does not). 0: a search runs until a
+    # plan or the budget.
     restart_after_s: 40.0
     # Share of the strike directions the arm must be able to make (at speed_min or faster,
     # from the strike speed map) at a distance from robot 1's base for it to count as within

@@ -210,7 +210,8 @@ class PlannerSettings:
     restart_after_s: float = setting(
         40.0,
         'informed_pokerrt only: a search that has run this long (s) without a plan starts over '
-        'with a new tree, each new one allowed twice as long as the one before (0: never)',
+        'with a new tree, each new one allowed twice as long as the one before (0: never; '
+        'wall-clock, so a search that long depends on the machine as well as the seed)',
         0.0, 10000.0)
     reach_directions: float = setting(
         0.75,
