@@ -284,15 +284,20 @@ def test_informed_pokerrt_stops_refining_once_its_plan_has_the_predicted_pokes()
     assert result.stats.planning_time_s < 60.0  # it did not refine for its whole 120 s
 
 
-def _informed_s1_failure(**settings) -> PlanningResult:
-    """Informed PokeRRT's answer in S1 (seed 0, 60 s) with `settings`, expected to be NO_PLAN."""
+def _informed_s1(**settings) -> PlanningResult:
+    """Informed PokeRRT's answer in S1 (seed 0, 60 s) with `settings`."""
     scenario = load_scenario('s1')
     planner = make_planner('informed_pokerrt', scenario, SimPropagator,
                            PlannerSettings(time_budget_s=60.0, **settings))
     try:
-        result = planner.solve(PlanningProblem.from_scenario(scenario), seed=0)
+        return planner.solve(PlanningProblem.from_scenario(scenario), seed=0)
     finally:
         planner.close()
+
+
+def _informed_s1_failure(**settings) -> PlanningResult:
+    """`_informed_s1`, expected to end with NO_PLAN inside its budget."""
+    result = _informed_s1(**settings)
     assert result.status is PlanResult.NO_PLAN, result.reason
     assert result.stats.planning_time_s < 60.0
     return result
@@ -327,15 +332,9 @@ def test_informed_pokerrt_starts_a_search_whose_tree_died_over_with_a_new_tree()
 def test_informed_pokerrt_starts_a_search_over_when_it_runs_past_restart_after_s():
     # S1's plan takes far more than a millisecond of search: the first trees run out of
     # patience, and since each new one is allowed twice as long, one still finds a plan.
-    scenario = load_scenario('s1')
     found = {}
     for patience in (0.0, 0.001):
-        planner = make_planner('informed_pokerrt', scenario, SimPropagator,
-                               PlannerSettings(time_budget_s=60.0, restart_after_s=patience))
-        try:
-            found[patience] = planner.solve(PlanningProblem.from_scenario(scenario), seed=0)
-        finally:
-            planner.close()
+        found[patience] = _informed_s1(restart_after_s=patience)
         assert found[patience].status is PlanResult.SUCCESS, found[patience].reason
     assert found[0.0].stats.restarts == 0
     assert found[0.001].stats.restarts >= 1

@@ -233,11 +233,12 @@ class InformedPokeRRT(PokeRRT):
                              PokeTree(problem.start, self.settings.yaw_weight), field_,
                              pokes_to_go, rng, stats, rewire_yaw_weight=yaw_weight)
             searching = termination.elapsed()
-            self.improve(search, deadline=searching + patience, stop_at_goal=True)
+            impatient = searching + patience
+            self.improve(search, deadline=impatient, stop_at_goal=True)
             if search.goal_nodes or termination.out_of_time() or \
                     self.nominal_landings_from(search.tree):
                 break  # a plan (or the nominal fallback's), or no time left
-            if termination.elapsed() >= searching + patience:
+            if termination.elapsed() >= impatient:
                 patience *= 2  # ran out of patience: a new tree, allowed twice as long
             elif termination.should_stop(len(search.tree)):  # the node limit
                 if yaw_weight == self.settings.retry_rewire_yaw_weight:
