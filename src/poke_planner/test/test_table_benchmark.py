@@ -332,6 +332,26 @@ def test_the_report_gives_the_median_first_plan_and_the_estimates_error_after_ea
     assert table_report.estimation_table(trials[2:], ['pokerrt']) is None  # nothing learnt
 
 
+def test_the_papers_pattern_is_checked_claim_by_claim_on_the_cells():
+    scenarios = table_report.PAPER_SCENARIOS
+    trials = [_trial('pokerrt', s, 0, True, 20.0, 5) for s in scenarios]
+    trials += [_trial('push', s, 0, s not in ('s5', 's6'), 10.0 if s == 's1' else 60.0, 6)
+               for s in scenarios]
+    trials += [_trial('pick_and_place', s, 0, True, 6.0, 1) for s in scenarios[:3]]
+    checks = {c.claim: c for c in table_report.paper_pattern(table_report.summarize(trials))}
+    assert checks['pokerrt succeeds in all six'].verdict == table_report.Verdict.HOLDS
+    pushing = checks['push fails in S5 and S6 and succeeds in S1, S2, S3, S4']
+    assert pushing.verdict == table_report.Verdict.HOLDS and 'S5 0/1' in pushing.evidence
+    # Pushing beats poking in S1 (10 s against 20 s); in S5 and S6 it has no task time.
+    below = checks["pokerrt's task time is below push's in every scenario"]
+    assert below.verdict == table_report.Verdict.DOES_NOT_HOLD
+    assert 'S1 20.0 s against 10.0 s' in below.evidence and 'S6 20.0 s against none' in below.line()
+    grasping = checks['pick_and_place fails in S4 and S6 and succeeds in S1, S2, S3, S5']
+    assert grasping.verdict == table_report.Verdict.NOT_RUN
+    assert grasping.evidence == 'no trials in S4, S5, S6'
+    assert 'pokerrt_star succeeds in all six' not in checks  # it did not run
+
+
 @pytest.mark.parametrize('name', ['low_impulse_pokerrt', 'low_impulse_pokerrt_star'])
 def test_the_low_impulse_planners_never_plan_a_strike_above_0_2_m_s(name):
     scenario = load_scenario('s1')

@@ -55,8 +55,8 @@ from poke_planner.tools import random_scenarios
 from poke_planner.tools.planner_benchmark import parse_settings, planner_settings
 from poke_planner.tools.table_figures import save_figures
 from poke_planner.tools.table_report import (
-    Cells, estimation_table, failure_lines, initial_planning_table, success_table, summarize,
-    table_one, table_two,
+    Cells, estimation_table, failure_lines, initial_planning_table, paper_pattern, success_table,
+    summarize, table_one, table_two,
 )
 from poke_planner.tools.table_trial import (
     TableTrial, TrialSpec, error_row, run_trial, spec_key,
@@ -253,6 +253,8 @@ def report(cells: Cells, planners: list[str], scenarios: list[str],
         'Table I: task time (s), mean (stddev) over the successful trials, and success:\n',
         table_one(cells, planners, scenarios),
         '\nSuccess per scenario:\n', success_table(cells, planners, scenarios),
+        "\nThe paper's pattern, checked on these trials:\n",
+        *([check.line() for check in paper_pattern(cells)] or ['- no planner it compares ran']),
         '\nTable II: executed pokes, mean (stddev) over the successful trials:\n',
         table_two(cells, planners, scenarios),
         '\nFailures by cause:\n', *failures,

@@ -3,14 +3,16 @@ and success) and Table II (executed pokes), ours beside the paper's, and failure
 
 Task time and pokes are over a cell's successful trials, as in the paper; success is per
 scenario, and averaged over the scenarios run with its standard deviation across them (the
-paper averages over S1-S6). The paper's numbers are SPEC §8's (`planner_benchmark`).
+paper averages over S1-S6). The paper's numbers are SPEC §8's (`planner_benchmark`), and
+`paper_pattern` checks the comparison the paper draws from them against ours.
 """
 from __future__ import annotations
 
+import enum
 import math
 import statistics
 from collections import Counter
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -187,3 +189,91 @@ def failure_lines(cells: Cells, planners: Sequence[str], scenarios: Sequence[str
                                    for cause, n in sorted(cell.failures.items()))
                 lines.append(f'- {planner}, {label(scenario)}: {causes}')
     return lines
+
+
+PAPER_SCENARIOS = ('s1', 's2', 's3', 's4', 's5', 's6')
+POKING = ('pokerrt', 'pokerrt_star', 'informed_pokerrt')
+"""The poking planners the paper's pattern is about: its PokeRRT and PokeRRT* and ours (the
+low-impulse variants fail in S5 and S6 in the paper as well)."""
+PAPER_FAILURES = {'push': ('s5', 's6'), 'pick_and_place': ('s4', 's6')}
+"""The baselines' scenarios with N/A in the paper's Table I: no trial succeeded there."""
+
+
+class Verdict(enum.Enum):
+    """What our trials say of one of the paper's claims."""
+
+    HOLDS = 'holds'
+    DOES_NOT_HOLD = 'does not hold'
+    NOT_RUN = 'not run'  # a cell the claim needs has no trials
+
+
+@dataclass(frozen=True)
+class PatternCheck:
+    """One of the paper's claims, our verdict and the figures it rests on."""
+
+    claim: str
+    verdict: Verdict
+    evidence: str
+
+    def line(self) -> str:
+        """The check as a Markdown list item."""
+        return f'- {self.claim}: {self.verdict.value} ({self.evidence})'
+
+
+def _check(claim: str, cells: Cells, planners: Sequence[str], scenarios: Sequence[str],
+           holds_in: Callable[[str], bool], describe: Callable[[str], str]) -> PatternCheck:
+    """The claim checked scenario by scenario: `holds_in(scenario)` and `describe(scenario)`
+    over cells that all exist, else NOT_RUN naming the scenarios missing."""
+    missing = [s for s in scenarios if any((p, s) not in cells for p in planners)]
+    if missing:
+        return PatternCheck(claim, Verdict.NOT_RUN,
+                            'no trials in ' + ', '.join(label(s) for s in missing))
+    verdict = Verdict.HOLDS if all(holds_in(s) for s in scenarios) else Verdict.DOES_NOT_HOLD
+    return PatternCheck(claim, verdict, ', '.join(describe(s) for s in scenarios))
+
+
+def paper_pattern(cells: Cells) -> list[PatternCheck]:
+    """The paper's comparison checked on our cells, for the planners that ran: poking
+    succeeds in all six scenarios; pushing fails in S5 and S6 and pick-and-place in S4 and
+    S6 (and each succeeds in the others); poking's task time is below pushing's in every
+    scenario. A planner succeeds in a scenario if any of its trials there does (the paper
+    gives a number), and fails if none does (its N/A); pushing has no task time where it
+    fails, and poking is below it there."""
+    ran = {planner for planner, _ in cells}
+
+    def successes(planner: str, scenario: str) -> str:
+        cell = cells[planner, scenario]
+        return f'{label(scenario)} {cell.successes}/{cell.trials}'
+
+    checks = []
+    for planner in (p for p in POKING if p in ran):
+        checks.append(_check(
+            f'{planner} succeeds in all six', cells, [planner], PAPER_SCENARIOS,
+            lambda s, p=planner: cells[p, s].successes > 0,
+            lambda s, p=planner: successes(p, s)))
+    for baseline, failing in PAPER_FAILURES.items():
+        if baseline in ran:
+            others = [s for s in PAPER_SCENARIOS if s not in failing]
+            checks.append(_check(
+                f"{baseline} fails in {' and '.join(map(label, failing))} and succeeds in "
+                f"{', '.join(map(label, others))}", cells, [baseline], PAPER_SCENARIOS,
+                lambda s, b=baseline, f=failing: (cells[b, s].successes > 0) != (s in f),
+                lambda s, b=baseline: successes(b, s)))
+    if 'push' in ran:
+        for planner in (p for p in POKING if p in ran):
+            checks.append(_check(
+                f"{planner}'s task time is below push's in every scenario", cells,
+                [planner, 'push'], PAPER_SCENARIOS,
+                lambda s, p=planner: _below(cells[p, s].task_time, cells['push', s].task_time),
+                lambda s, p=planner: f'{label(s)} {_mean(cells[p, s].task_time)} against '
+                                     f"{_mean(cells['push', s].task_time)}"))
+    return checks
+
+
+def _below(poking: Spread | None, pushing: Spread | None) -> bool:
+    """Whether poking's mean task time is below pushing's, a failed cell having none."""
+    return poking is not None and (pushing is None or poking[0] < pushing[0])
+
+
+def _mean(value: Spread | None) -> str:
+    return 'none' if value is None else f'{value[0]:.1f} s'
