@@ -350,6 +350,8 @@ def test_the_papers_pattern_is_checked_claim_by_claim_on_the_cells():
     assert grasping.verdict == table_report.Verdict.NOT_RUN
     assert grasping.evidence == 'no trials in S4, S5, S6'
     assert 'pokerrt_star succeeds in all six' not in checks  # it did not run
+    generated = table_report.summarize([_trial('push', 'random0-003', 0, True, 9.0, 3)])
+    assert table_report.paper_pattern(generated) == []  # the paper's claims are about S1-S6
 
 
 @pytest.mark.parametrize('name', ['low_impulse_pokerrt', 'low_impulse_pokerrt_star'])

@@ -233,13 +233,13 @@ def _check(claim: str, cells: Cells, planners: Sequence[str], scenarios: Sequenc
 
 
 def paper_pattern(cells: Cells) -> list[PatternCheck]:
-    """The paper's comparison checked on our cells, for the planners that ran: poking
+    """The paper's comparison checked on our cells, for the planners that ran in S1-S6: poking
     succeeds in all six scenarios; pushing fails in S5 and S6 and pick-and-place in S4 and
     S6 (and each succeeds in the others); poking's task time is below pushing's in every
     scenario. A planner succeeds in a scenario if any of its trials there does (the paper
     gives a number), and fails if none does (its N/A); pushing has no task time where it
     fails, and poking is below it there."""
-    ran = {planner for planner, _ in cells}
+    ran = {planner for planner, scenario in cells if scenario in PAPER_SCENARIOS}
 
     def successes(planner: str, scenario: str) -> str:
         cell = cells[planner, scenario]
