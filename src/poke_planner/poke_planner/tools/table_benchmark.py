@@ -226,7 +226,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(report(cells, planners, shown, args, interrupted,
                  estimation_table(trials, planners)))
     if args.figures and trials:
-        figures = save_figures(cells, planners, shown, Path(args.figures), _subtitle(args))
+        subtitle = _subtitle(args) + (
+            f' (interrupted: {len(trials)} of {len(specs)} trials)' if interrupted else '')
+        figures = save_figures(cells, planners, shown, Path(args.figures), subtitle)
         print(f"\nFigures: {', '.join(map(str, figures))}")
     return 1 if interrupted else 0
 
